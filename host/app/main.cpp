@@ -5,9 +5,10 @@
 #include "commands.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"Strapdown AHRS host program: live attitude from the sensor board, recording, "
-               "replay, estimation on files, evaluation.",
-               "ahrs"};
+  CLI::App app{
+      "Strapdown AHRS host program: live attitude from the sensor board, recording, "
+      "replay, estimation on files, evaluation.",
+      "ahrs"};
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "Show help for every subcommand");
 

@@ -15,13 +15,13 @@ namespace ahrs {
 /// What went wrong, as a small closed set (Pigweed pw_status style).
 enum class StatusCode : std::uint8_t {
   kOk = 0,
-  kInvalidArgument,    ///< the caller passed something malformed
-  kOutOfRange,         ///< a value lies outside what the format can hold
-  kDataLoss,           ///< checksum or CRC mismatch, truncated data
-  kUnavailable,        ///< the device or peer is not there (try again later)
-  kDeadlineExceeded,   ///< a bounded wait ran out
-  kResourceExhausted,  ///< a fixed-capacity buffer or queue is full
-  kFailedPrecondition, ///< the object is not in a state that allows the call
+  kInvalidArgument,     ///< the caller passed something malformed
+  kOutOfRange,          ///< a value lies outside what the format can hold
+  kDataLoss,            ///< checksum or CRC mismatch, truncated data
+  kUnavailable,         ///< the device or peer is not there (try again later)
+  kDeadlineExceeded,    ///< a bounded wait ran out
+  kResourceExhausted,   ///< a fixed-capacity buffer or queue is full
+  kFailedPrecondition,  ///< the object is not in a state that allows the call
   kNotFound,
   kInternal,
 };
@@ -29,16 +29,26 @@ enum class StatusCode : std::uint8_t {
 /// Short stable name of a code, for logs and status lines.
 constexpr const char* to_string(StatusCode c) {
   switch (c) {
-    case StatusCode::kOk: return "ok";
-    case StatusCode::kInvalidArgument: return "invalid argument";
-    case StatusCode::kOutOfRange: return "out of range";
-    case StatusCode::kDataLoss: return "data loss";
-    case StatusCode::kUnavailable: return "unavailable";
-    case StatusCode::kDeadlineExceeded: return "deadline exceeded";
-    case StatusCode::kResourceExhausted: return "resource exhausted";
-    case StatusCode::kFailedPrecondition: return "failed precondition";
-    case StatusCode::kNotFound: return "not found";
-    case StatusCode::kInternal: return "internal";
+    case StatusCode::kOk:
+      return "ok";
+    case StatusCode::kInvalidArgument:
+      return "invalid argument";
+    case StatusCode::kOutOfRange:
+      return "out of range";
+    case StatusCode::kDataLoss:
+      return "data loss";
+    case StatusCode::kUnavailable:
+      return "unavailable";
+    case StatusCode::kDeadlineExceeded:
+      return "deadline exceeded";
+    case StatusCode::kResourceExhausted:
+      return "resource exhausted";
+    case StatusCode::kFailedPrecondition:
+      return "failed precondition";
+    case StatusCode::kNotFound:
+      return "not found";
+    case StatusCode::kInternal:
+      return "internal";
   }
   return "unknown";
 }
