@@ -42,6 +42,8 @@ ahrs_add_part(common)
 ahrs_add_part(hal)
 ahrs_add_part(firmware)
 if(NOT AHRS_TARGET_FIRMWARE)
+  # Found here so that its imported target is visible to host/ and tests/ alike.
+  find_package(Eigen3 3.4 REQUIRED NO_MODULE)
   ahrs_add_part(host)
   if(AHRS_BUILD_TESTS)
     enable_testing()

@@ -1,4 +1,5 @@
 # Cross toolchain for the sensor board: STM32F405 (Cortex-M4F, hard float), bare metal.
+# The flags themselves live in firmware-flags.cmake (shared with the link tests).
 set(CMAKE_SYSTEM_NAME Generic)
 set(CMAKE_SYSTEM_PROCESSOR arm)
 set(CMAKE_C_COMPILER arm-none-eabi-gcc)
@@ -9,12 +10,15 @@ set(CMAKE_SIZE arm-none-eabi-size CACHE FILEPATH "")
 # Compiler checks link a full program, which needs our startup code; check a library instead.
 set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
 
-set(AHRS_MCU_FLAGS "-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16")
+include(${CMAKE_CURRENT_LIST_DIR}/firmware-flags.cmake)
+list(JOIN AHRS_FW_MCU_FLAGS " " AHRS_MCU_FLAGS)
+list(JOIN AHRS_FW_CXX_FLAGS " " _ahrs_cxx_flags)
 set(CMAKE_C_FLAGS_INIT "${AHRS_MCU_FLAGS} -ffunction-sections -fdata-sections")
-set(CMAKE_CXX_FLAGS_INIT
-    "${AHRS_MCU_FLAGS} -ffunction-sections -fdata-sections -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-use-cxa-atexit")
+set(CMAKE_CXX_FLAGS_INIT "${AHRS_MCU_FLAGS} ${_ahrs_cxx_flags}")
 set(CMAKE_ASM_FLAGS_INIT "${AHRS_MCU_FLAGS} -x assembler-with-cpp")
-set(CMAKE_EXE_LINKER_FLAGS_INIT "${AHRS_MCU_FLAGS} -Wl,--gc-sections -specs=nano.specs -specs=nosys.specs")
+# The image's link flags (-nostartfiles, specs, --gc-sections) come from firmware_executable()
+# as target options, so that they hold even in a build tree configured with older cached flags.
+set(CMAKE_EXE_LINKER_FLAGS_INIT "${AHRS_MCU_FLAGS}")
 
 set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)

@@ -9,5 +9,12 @@
 namespace ahrs::app {
 
 void add_version_command(CLI::App& app);
+void add_run_command(CLI::App& app);
+void add_record_command(CLI::App& app);
+void add_replay_command(CLI::App& app);
+void add_estimate_command(CLI::App& app);
+void add_eval_command(CLI::App& app);
+void add_plot_command(CLI::App& app);
+void add_calibrate_command(CLI::App&);
 
 }  // namespace ahrs::app

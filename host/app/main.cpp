@@ -13,6 +13,13 @@ int main(int argc, char** argv) {
   app.set_help_all_flag("--help-all", "Show help for every subcommand");
 
   ahrs::app::add_version_command(app);
+  ahrs::app::add_run_command(app);
+  ahrs::app::add_record_command(app);
+  ahrs::app::add_replay_command(app);
+  ahrs::app::add_estimate_command(app);
+  ahrs::app::add_eval_command(app);
+  ahrs::app::add_plot_command(app);
+  ahrs::app::add_calibrate_command(app);
 
   try {
     app.parse(argc, argv);

@@ -79,7 +79,8 @@ class [[nodiscard]] Result {
  public:
   constexpr Result(T value) : value_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
   constexpr Result(Status status) : status_(status) {      // NOLINT(google-explicit-constructor)
-    if (status_.ok()) status_ = StatusCode::kInternal;     // an ok Status carries no value
+    if (status_.ok()) { status_ = StatusCode::kInternal;     // an ok Status carries no value
+}
   }
   constexpr Result(StatusCode code) : Result(Status{code}) {}  // NOLINT
 

@@ -1,0 +1,213 @@
+// CAN layout: packing, unpacking and reassembly (layout table in can_layout.hpp).
+#include "ahrs/common/can_layout.hpp"
+
+namespace ahrs::proto {
+namespace {
+
+constexpr void put16(std::array<std::uint8_t, 8>& d, std::size_t at, std::uint16_t v) {
+  d[at] = static_cast<std::uint8_t>(v);
+  d[at + 1] = static_cast<std::uint8_t>(v >> 8);
+}
+constexpr void put32(std::array<std::uint8_t, 8>& d, std::size_t at, std::uint32_t v) {
+  for (std::size_t i = 0; i < 4; ++i) {
+    d[at + i] = static_cast<std::uint8_t>(v >> (8 * i));
+  }
+}
+constexpr std::uint16_t get16(const std::array<std::uint8_t, 8>& d, std::size_t at) {
+  return static_cast<std::uint16_t>(d[at] | (d[at + 1] << 8));
+}
+constexpr std::uint32_t get32(const std::array<std::uint8_t, 8>& d, std::size_t at) {
+  std::uint32_t v = 0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    v |= static_cast<std::uint32_t>(d[at + i]) << (8 * i);
+  }
+  return v;
+}
+
+constexpr std::uint8_t kFlagClockFallback = 0x01;
+constexpr std::size_t kCounterOffset = 0;
+constexpr std::size_t kFirstCodeOffset = 2;
+
+}  // namespace
+
+std::array<CanFrame, kSampleFrameCount> pack_sample(const CanLayout& layout,
+                                                    const ahrs::RawSample& sample,
+                                                    std::uint16_t counter) {
+  std::array<CanFrame, kSampleFrameCount> frames{};
+  for (std::size_t f = 0; f < kSampleFrameCount; ++f) {
+    CanFrame& fr = frames[f];
+    fr.id = layout.sample_id(f);
+    fr.dlc = 8;
+    put16(fr.data, kCounterOffset, counter);
+    for (std::size_t k = 0; k < kCodesPerFrame; ++k) {
+      put16(fr.data, kFirstCodeOffset + 2 * k, sample.codes[f * kCodesPerFrame + k]);
+    }
+  }
+  return frames;
+}
+
+std::array<CanFrame, kStatusFrameCount> pack_status(const CanLayout& layout, const BoardStatus& s) {
+  std::array<CanFrame, kStatusFrameCount> frames{};
+  for (std::size_t f = 0; f < kStatusFrameCount; ++f) {
+    frames[f].id = layout.status_id(f);
+    frames[f].dlc = 8;
+  }
+  put32(frames[0].data, 0, s.uptime_s);
+  put32(frames[0].data, 4, s.samples);
+  put32(frames[1].data, 0, s.frames_dropped_tx_full);
+  put32(frames[1].data, 4, s.spi_faults);
+  put16(frames[2].data, 0, s.firmware_version);  // byte 0 minor, byte 1 major
+  put16(frames[2].data, 2, s.watchdog_resets);
+  put16(frames[2].data, 4, s.sample_rate_hz);
+  frames[2].data[6] = static_cast<std::uint8_t>(s.calibration_state);
+  frames[2].data[7] = s.clock_fallback ? kFlagClockFallback : 0;
+  return frames;
+}
+
+Status unpack_status(const CanLayout& layout, const CanFrame& frame, BoardStatus& into) {
+  if (!is_status_id(layout, frame.id)) {
+    return StatusCode::kNotFound;
+  }
+  if (frame.dlc != 8) {
+    return StatusCode::kInvalidArgument;
+  }
+  const std::size_t which = frame.id - layout.status_id(0);
+  const auto& d = frame.data;
+  switch (which) {
+    case 0:
+      into.uptime_s = get32(d, 0);
+      into.samples = get32(d, 4);
+      break;
+    case 1:
+      into.frames_dropped_tx_full = get32(d, 0);
+      into.spi_faults = get32(d, 4);
+      break;
+    default:
+      if (d[6] >= kCalibrationStateCount || (d[7] & ~kFlagClockFallback) != 0) {
+        return StatusCode::kOutOfRange;
+      }
+      into.firmware_version = get16(d, 0);
+      into.watchdog_resets = get16(d, 2);
+      into.sample_rate_hz = get16(d, 4);
+      into.calibration_state = static_cast<CalibrationState>(d[6]);
+      into.clock_fallback = (d[7] & kFlagClockFallback) != 0;
+      break;
+  }
+  return Status::Ok();
+}
+
+bool CanReassembler::recently_finished(std::uint16_t counter) const {
+  for (std::size_t i = 0; i < finished_count_; ++i) {
+    if (finished_[i] == counter) {
+      return true;
+    }
+  }
+  return false;
+}
+
+void CanReassembler::remember_finished(std::uint16_t counter) {
+  finished_[finished_next_] = counter;
+  finished_next_ = (finished_next_ + 1) % kHistory;
+  if (finished_count_ < kHistory) {
+    ++finished_count_;
+  }
+}
+
+void CanReassembler::flush() {
+  for (Slot& s : slots_) {
+    if (s.used) {
+      ++counters_.sets_incomplete;
+      remember_finished(s.counter);
+      s.used = false;
+    }
+  }
+}
+
+std::optional<SampleSet> CanReassembler::push(const CanFrame& frame) {
+  ++counters_.frames;
+  if (!is_sample_id(layout_, frame.id)) {
+    ++counters_.foreign_id;
+    return std::nullopt;
+  }
+  if (frame.dlc != 8) {
+    ++counters_.bad_dlc;
+    return std::nullopt;
+  }
+  const std::size_t index = frame.id - layout_.sample_id(0);
+  const std::uint16_t counter = get16(frame.data, kCounterOffset);
+  const auto bit = static_cast<std::uint8_t>(1u << index);
+
+  Slot* slot = nullptr;
+  for (Slot& s : slots_) {
+    if (s.used && s.counter == counter) {
+      slot = &s;
+    }
+  }
+  if (slot == nullptr) {
+    if (recently_finished(counter)) {
+      ++counters_.late_frames;
+      return std::nullopt;
+    }
+    // Drop sets that fell too far behind this counter (modulo 2^16), then take a free slot or
+    // the oldest one.
+    for (Slot& s : slots_) {
+      const auto behind =
+          static_cast<std::int16_t>(static_cast<std::uint16_t>(counter - s.counter));
+      if (s.used && behind > static_cast<std::int16_t>(kSlots)) {
+        ++counters_.sets_incomplete;
+        remember_finished(s.counter);
+        s.used = false;
+      }
+    }
+    for (Slot& s : slots_) {
+      if (!s.used) {
+        slot = &s;
+        break;
+      }
+    }
+    if (slot == nullptr) {
+      slot = &slots_[0];
+      for (Slot& s : slots_) {
+        if (s.age < slot->age) {
+          slot = &s;
+        }
+      }
+      ++counters_.sets_incomplete;
+      remember_finished(slot->counter);
+    }
+    slot->used = true;
+    slot->have = 0;
+    slot->counter = counter;
+    slot->age = age_++;
+  }
+
+  if ((slot->have & bit) != 0) {
+    if (slot->data[index] == frame.data) {
+      ++counters_.duplicate_frames;
+    } else {
+      ++counters_.sets_conflicting;
+      remember_finished(slot->counter);
+      slot->used = false;
+    }
+    return std::nullopt;
+  }
+  slot->have = static_cast<std::uint8_t>(slot->have | bit);
+  slot->data[index] = frame.data;
+  if (slot->have != (1u << kSampleFrameCount) - 1) {
+    return std::nullopt;
+  }
+
+  SampleSet out;
+  out.counter = counter;
+  for (std::size_t f = 0; f < kSampleFrameCount; ++f) {
+    for (std::size_t k = 0; k < kCodesPerFrame; ++k) {
+      out.sample.codes[f * kCodesPerFrame + k] = get16(slot->data[f], kFirstCodeOffset + 2 * k);
+    }
+  }
+  slot->used = false;
+  remember_finished(counter);
+  ++counters_.sets_completed;
+  return out;
+}
+
+}  // namespace ahrs::proto

@@ -1,0 +1,164 @@
+// The sensor-board application: timer-driven sampling of the nine ADC channels, frames out over
+// UART ($GPADC, paper or checked form) and/or CAN, a status message every second, the calibration
+// record in flash, and the watchdog. The same code runs on the STM32F405 and in ahrs-board-sim.
+//
+// Wiring (the board is the only place that knows the concrete backends):
+//
+//   ahrs::fw::AppConfig cfg;                 // 100 Hz, checked UART frames, no CAN
+//   ahrs::fw::App app(ahrs::fw::AppHal{.spi = spi, .clock = clock, .timer = timer,
+//                                     .watchdog = wdg, .flash = flash, .uart = &uart,
+//                                     .can = nullptr}, cfg);
+//   if (!app.start().ok()) { ... }            // loads calibration, starts watchdog and timer
+//   for (;;) app.poll();                      // main loop; the timer ISR calls app.on_tick()
+//
+// Concurrency: on_tick() (interrupt) only samples the ADC and pushes the RawSample into a
+// single-producer single-consumer queue; poll() (main loop) encodes and transmits. A full sample
+// queue or a full TX queue drops whole frames and counts them; nothing ever waits for TX.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+
+#include "ahrs/common/board_status.hpp"
+#include "ahrs/common/sample.hpp"
+#include "ahrs/common/status.hpp"
+#include "ahrs/fw/ads8344.hpp"
+#include "ahrs/fw/calibration_store.hpp"
+#include "ahrs/hal/byte_stream.hpp"
+#include "ahrs/hal/can.hpp"
+#include "ahrs/hal/clock.hpp"
+#include "ahrs/hal/flash.hpp"
+#include "ahrs/hal/spi.hpp"
+#include "ahrs/hal/watchdog.hpp"
+
+namespace ahrs::fw {
+
+/// Firmware version reported in the status message (major.minor).
+inline constexpr std::uint8_t kFirmwareVersionMajor = 0;
+inline constexpr std::uint8_t kFirmwareVersionMinor = 1;
+
+/// Form of the UART sample frames.
+enum class UartForm : std::uint8_t {
+  kOff,      ///< no sample frames on the UART (status sentences still go out if a UART is given)
+  kChecked,  ///< "$GPADC,<counter>,...*hh\r\n" (SPEC 5, default)
+  kPaper,    ///< the paper's frame byte for byte, "$GPADC,0x....,...,N"
+};
+
+/// Run-time configuration (from the board: compile-time defaults or a config record).
+struct AppConfig {
+  std::uint32_t sample_rate_hz = 100;  ///< 1..1000
+  UartForm uart_form = UartForm::kChecked;
+  bool uart_status = true;                ///< send the $GPSTS sentence on the UART every second
+  bool can_enabled = false;               ///< send sample and status frames on CAN
+  std::uint16_t can_base_id = 0x100;      ///< 11-bit base identifier (can_layout.hpp)
+  std::uint32_t status_period_ms = 1000;  ///< status message cadence
+  std::uint32_t watchdog_timeout_ms = 500;
+  std::uint32_t watchdog_kick_ms = 100;  ///< kick cadence (only while ticks keep coming)
+  std::uint16_t watchdog_resets = 0;     ///< resets by the watchdog so far (board keeps it)
+};
+
+/// The HAL objects the app runs on. uart and can may be null (output not present).
+struct AppHal {
+  hal::SpiBus& spi;
+  hal::Clock& clock;
+  hal::SampleTimer& timer;
+  hal::Watchdog& watchdog;
+  hal::FlashPage& flash;
+  hal::ByteWriter* uart = nullptr;
+  hal::CanBus* can = nullptr;
+};
+
+/// Counters since start (wrap at 2^32).
+struct AppCounters {
+  std::uint32_t ticks = 0;            ///< timer ticks seen by on_tick()
+  std::uint32_t samples = 0;          ///< sample sets taken (the frame counter)
+  std::uint32_t sample_overruns = 0;  ///< sample sets lost because poll() fell behind
+  std::uint32_t spi_faults = 0;       ///< ADC bursts that failed (bus error or bad reply)
+  std::uint32_t railed_samples = 0;   ///< sample sets with a channel at 0 or 65535
+  std::uint32_t uart_frames_sent = 0;
+  std::uint32_t uart_frames_dropped = 0;  ///< TX queue full: the whole frame was dropped
+  std::uint32_t uart_write_errors = 0;    ///< the UART reported the link gone (kUnavailable)
+  std::uint32_t can_frames_sent = 0;      ///< CAN frames (not sample sets) sent
+  std::uint32_t can_sets_dropped = 0;     ///< sample sets not (completely) sent: TX full
+  std::uint32_t status_sent = 0;          ///< status messages emitted
+  std::uint32_t status_dropped = 0;       ///< status messages not sent: TX full
+  std::uint32_t watchdog_kicks = 0;
+};
+
+class App final : public hal::TickHandler {
+ public:
+  /// Capacity of the queue between on_tick() and poll(), in sample sets (power of two).
+  static constexpr std::uint32_t kSampleQueueDepth = 16;
+  static constexpr std::uint32_t kMaxSampleRateHz = 1000;
+
+  App(const AppHal& hal, const AppConfig& config);
+
+  /// Reads the calibration record, starts the watchdog and the sample timer.
+  /// kInvalidArgument for a bad rate; timer or watchdog errors as they come.
+  Status start();
+
+  /// Timer interrupt: reads the nine channels and queues the sample set. Never blocks.
+  void on_tick() override;
+
+  /// Main loop: transmits queued samples, emits the status message, kicks the watchdog.
+  /// Returns the number of sample sets handled.
+  std::size_t poll();
+
+  /// Writes a new calibration record to flash (erase, program, read back) and adopts it.
+  Status store_calibration(const cal::Calibration& calibration);
+
+  [[nodiscard]] proto::CalibrationState calibration_state() const { return cal_.state(); }
+  [[nodiscard]] const CalibrationStore& calibration() const { return cal_; }
+
+  /// Snapshot of the counters (consistent enough for reporting; no lock needed).
+  [[nodiscard]] AppCounters counters() const;
+
+  /// The status message as it would be sent now.
+  [[nodiscard]] proto::BoardStatus board_status() const;
+
+  /// The last sample set taken (for bring-up and tests).
+  [[nodiscard]] RawSample last_sample() const { return last_sample_; }
+
+  [[nodiscard]] const AppConfig& config() const { return config_; }
+
+ private:
+  struct Queued {
+    RawSample sample;
+    std::uint32_t counter;
+  };
+
+  void send_sample(const Queued& q);
+  void send_uart_sample(const Queued& q);
+  void send_can_sample(const Queued& q);
+  void send_status(std::uint64_t now_us);
+
+  AppHal hal_;
+  AppConfig config_;
+  AdcPair adc_;
+  CalibrationStore cal_;
+
+  // SPSC queue: on_tick() writes head_, poll() writes tail_.
+  std::array<Queued, kSampleQueueDepth> queue_{};
+  std::atomic<std::uint32_t> head_{0};
+  std::atomic<std::uint32_t> tail_{0};
+
+  // Written by on_tick() only.
+  std::atomic<std::uint32_t> ticks_{0};
+  std::atomic<std::uint32_t> samples_{0};
+  std::atomic<std::uint32_t> overruns_{0};
+  std::atomic<std::uint32_t> spi_faults_{0};
+  std::atomic<std::uint32_t> railed_{0};
+  RawSample last_sample_{};
+
+  // Written by poll() only.
+  AppCounters tx_{};
+  std::uint64_t start_us_ = 0;
+  std::uint64_t next_status_us_ = 0;
+  std::uint64_t last_kick_us_ = 0;
+  std::uint32_t ticks_at_last_kick_ = 0;
+  bool started_ = false;
+};
+
+}  // namespace ahrs::fw

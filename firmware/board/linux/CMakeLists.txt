@@ -1,0 +1,16 @@
+# ahrs-board-sim: the firmware app on the Linux backends and the ADS8344 emulator (host only).
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# The simulator's pieces as a library, so tests can use the scenario file parser and the
+# calibration writer directly.
+add_library(ahrs_board_sim STATIC src/sim_config.cpp src/board_sim.cpp)
+target_include_directories(ahrs_board_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(ahrs_board_sim PUBLIC ahrs_fw_app ahrs_hal_linux ahrs_common
+                      PRIVATE tomlplusplus::tomlplusplus ahrs_warnings)
+
+add_executable(ahrs-board-sim src/main.cpp)
+target_link_libraries(ahrs-board-sim PRIVATE ahrs_board_sim CLI11::CLI11 ahrs_warnings)
+# GCC 12 reports a false "potential null pointer dereference" inside CLI11's inlined helpers.
+set_source_files_properties(src/main.cpp PROPERTIES COMPILE_OPTIONS -Wno-null-dereference)
+install(TARGETS ahrs-board-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

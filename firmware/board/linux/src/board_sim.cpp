@@ -1,0 +1,258 @@
+// The simulated board's wiring and run loop (see board_sim.hpp).
+#include "board_sim.hpp"
+
+#include <poll.h>
+#include <sys/stat.h>
+
+#include <cmath>
+
+#include "ahrs/common/calibration.hpp"
+#include "ahrs/fw/calibration_store.hpp"
+#include "ahrs/hal/linux/fd_writer.hpp"
+#include "ahrs/hal/linux/serial_port.hpp"
+#include "ahrs/hal/linux/socketcan.hpp"
+
+namespace ahrs::board {
+namespace {
+
+bool is_char_device(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 && S_ISCHR(st.st_mode);
+}
+
+Result<cal::Calibration> nominal_calibration_record(const SimOptions& opt) {
+  const hal::sim::SensorModel model(opt.sensors, opt.rate_hz, opt.scenario.g_mps2);
+  const hal::sim::NominalCalibration n =
+      model.nominal_calibration(opt.scenario.field.strength_gauss);
+  cal::CalibrationInput in;
+  in.gravity_umps2 = static_cast<std::uint32_t>(std::lround(n.g_mps2 * 1e6));
+  in.field_ugauss = static_cast<std::uint32_t>(std::lround(n.mag_field_gauss * 1e6));
+  in.accel_max = n.accel_max;
+  in.accel_min = n.accel_min;
+  in.mag_max = n.mag_max;
+  in.mag_min = n.mag_min;
+  for (std::size_t i = 0; i < 3; ++i)
+    in.gyro_sensitivity_nv_per_dps[i] =
+        static_cast<std::uint32_t>(std::lround(n.gyro_sensitivity_mv_per_dps[i] * 1e6));
+  for (std::size_t r = 0; r < 3; ++r)
+    for (std::size_t c = 0; c < 3; ++c)
+      in.mounting.matrix[r][c] = static_cast<std::int8_t>(opt.sensors.mounting[r][c]);
+  return cal::compute_calibration(in);
+}
+
+}  // namespace
+
+BoardSim::BoardSim(const SimOptions& options)
+    : opt_(options),
+      scenario_(options.scenario),
+      model_(options.sensors, options.rate_hz, options.scenario.g_mps2),
+      spi_(options.spi_clock_hz),
+      adc0_(options.sensors.vref_v, options.sensors.seed + 11),
+      adc1_(options.sensors.vref_v, options.sensors.seed + 12) {
+  spi_.attach(0, adc0_);
+  spi_.attach(1, adc1_);
+}
+
+BoardSim::~BoardSim() {
+  if (truth_ != nullptr) std::fclose(truth_);
+}
+
+Status BoardSim::setup(std::string& error) {
+  // UART output.
+  if (!opt_.out.empty()) {
+    if (opt_.out == "pty") {
+      auto pty = std::make_unique<hal::posix::PtyMaster>();
+      if (Status s = pty->open(/*hold_slave_open=*/false); !s.ok()) {
+        error = "cannot create a pty: " + pty->error_text();
+        return s;
+      }
+      std::fprintf(stderr, "pty: %s\n", pty->slave_path().c_str());
+      std::fflush(stderr);
+      pty_ = pty.get();
+      sink_ = std::move(pty);
+    } else if (opt_.out == "stdout" || opt_.out == "-") {
+      // --fast: the reader sets the pace (blocking); real time: never wait for the reader.
+      sink_ = std::make_unique<hal::posix::FdWriter>(1, opt_.fast);
+    } else if (is_char_device(opt_.out)) {
+      auto port = std::make_unique<hal::posix::SerialPort>();
+      hal::posix::SerialOptions so;
+      so.baud = opt_.baud != 0 ? opt_.baud : 115200;
+      so.flush_input = true;
+      if (Status s = port->open(opt_.out, so); !s.ok()) {
+        error = port->error_text();
+        return s;
+      }
+      sink_ = std::move(port);
+    } else {
+      auto file = std::make_unique<hal::posix::FdWriter>();
+      if (Status s = file->open_file(opt_.out); !s.ok()) {
+        error = file->error_text();
+        return s;
+      }
+      sink_ = std::move(file);
+    }
+    line_ = std::make_unique<hal::sim::UartLine>(*sink_, clock_, opt_.baud, opt_.uart_fifo_bytes);
+  }
+
+  // CAN output.
+  if (!opt_.can_iface.empty()) {
+    can_ = std::make_unique<hal::posix::SocketCan>();
+    hal::posix::SocketCanOptions co;
+    co.error_frames = false;
+    if (Status s = can_->open(opt_.can_iface, co); !s.ok()) {
+      error = "cannot open CAN interface " + opt_.can_iface + ": " + can_->error_text();
+      return s;
+    }
+  }
+
+  // Calibration flash.
+  if (!opt_.flash_path.empty()) {
+    if (Status s = flash_.open(opt_.flash_path); !s.ok()) {
+      error = flash_.error_text();
+      return s;
+    }
+  }
+  if (opt_.calibration_in_flash) {
+    const Result<cal::Calibration> c = nominal_calibration_record(opt_);
+    if (!c.ok()) {
+      error = std::string("nominal calibration: ") + c.status().str();
+      return c.status();
+    }
+    fw::CalibrationStore store;
+    if (Status s = store.store(flash_, *c); !s.ok()) {
+      error = std::string("writing the calibration record: ") + s.str();
+      return s;
+    }
+  }
+
+  // Truth file.
+  if (!opt_.truth_path.empty()) {
+    truth_ = std::fopen(opt_.truth_path.c_str(), "w");
+    if (truth_ == nullptr) {
+      error = opt_.truth_path + ": cannot create";
+      return StatusCode::kNotFound;
+    }
+    std::fprintf(truth_, "counter,t,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg\n");
+  }
+
+  fw::AppConfig cfg;
+  cfg.sample_rate_hz = opt_.rate_hz;
+  cfg.uart_form = line_ ? opt_.form : fw::UartForm::kOff;
+  cfg.uart_status = opt_.status_on_uart;
+  cfg.can_enabled = can_ != nullptr;
+  cfg.can_base_id = opt_.can_base_id;
+  app_ = std::make_unique<fw::App>(
+      fw::AppHal{spi_, clock_, timer_, watchdog_, flash_, line_.get(), can_.get()}, cfg);
+  clock_.set_us(0);
+  if (Status s = app_->start(); !s.ok()) {
+    error = std::string("firmware start failed: ") + s.str();
+    return s;
+  }
+  return Status::Ok();
+}
+
+void BoardSim::apply_fault(double t_s) {
+  const FaultSpec& f = opt_.fault;
+  if (fault_applied_ || f.kind == FaultSpec::Kind::kNone || t_s < f.at_s) return;
+  fault_applied_ = true;
+  hal::sim::Ads8344Emulator& chip = f.chip == 0 ? adc0_ : adc1_;
+  const auto& e = fw::kBoardChannelMap.entries[static_cast<std::size_t>(f.channel)];
+  hal::sim::Ads8344Emulator& owner = e.chip == 0 ? adc0_ : adc1_;
+  switch (f.kind) {
+    case FaultSpec::Kind::kNone:
+      break;
+    case FaultSpec::Kind::kMisoStuckLow:
+      chip.set_miso_fault(hal::sim::MisoFault::kStuckLow);
+      break;
+    case FaultSpec::Kind::kMisoStuckHigh:
+      chip.set_miso_fault(hal::sim::MisoFault::kStuckHigh);
+      break;
+    case FaultSpec::Kind::kMisoFloating:
+      chip.set_miso_fault(hal::sim::MisoFault::kFloating);
+      break;
+    case FaultSpec::Kind::kDead:
+      owner.set_dead_channel(e.input);
+      break;
+    case FaultSpec::Kind::kSaturated:
+      owner.set_saturated_channel(e.input);
+      break;
+  }
+}
+
+bool BoardSim::pty_peer_gone() {
+  if (pty_ == nullptr) return false;
+  pollfd p{pty_->fd(), 0, 0};
+  if (::poll(&p, 1, 0) < 0) return false;
+  const bool hup = (p.revents & POLLHUP) != 0;  // no slave open
+  if (!hup) pty_peer_seen_ = true;
+  return pty_peer_seen_ && hup;
+}
+
+void BoardSim::write_truth(std::uint64_t counter, const hal::sim::Truth& t) {
+  if (truth_ == nullptr) return;
+  std::fprintf(truth_, "%llu,%.6f,%.9f,%.9f,%.9f,%.9f,%.6f,%.6f,%.6f\n",
+               static_cast<unsigned long long>(counter), t.t_s, t.q[0], t.q[1], t.q[2], t.q[3],
+               t.roll_deg, t.pitch_deg, t.yaw_deg);
+}
+
+SimReport BoardSim::run(const volatile std::sig_atomic_t& stop) {
+  SimReport rep;
+  const double duration = opt_.duration_s.value_or(scenario_.duration_s());
+  const std::uint64_t total =
+      duration > 0 ? static_cast<std::uint64_t>(std::floor(duration * opt_.rate_hz + 1e-9)) : 0;
+  const std::uint64_t wall0 = wall_.now_us();
+  std::uint64_t k = 0;
+  rep.stop_reason = "duration reached";
+  std::array<hal::sim::Ads8344Emulator*, 2> chips{&adc0_, &adc1_};
+  while (true) {
+    if (stop != 0) {
+      rep.stop_reason = "signal";
+      break;
+    }
+    if (total != 0 && k >= total) break;
+    const std::uint64_t t_us = ((k + 1) * 1'000'000ULL) / opt_.rate_hz;
+    if (!opt_.fast && !wall_.sleep_until_us(wall0 + t_us)) continue;  // EINTR: re-check stop
+    ++k;
+    const double t_s = static_cast<double>(t_us) * 1e-6;
+    const hal::sim::Truth truth = scenario_.at(t_s);
+    const std::array<double, kChannelCount> v = model_.volts(truth);
+    for (std::size_t ch = 0; ch < kChannelCount; ++ch) {
+      const auto& e = fw::kBoardChannelMap.entries[ch];
+      chips[e.chip]->set_input(e.input, v[ch]);
+    }
+    apply_fault(t_s);
+    clock_.set_us(t_us);
+    timer_.fire();  // the sample-timer interrupt
+    if (line_ && !line_->service().ok()) {
+      rep.stop_reason = "output closed by the reader";
+      break;
+    }
+    app_->poll();  // the main loop's turn
+    (void)watchdog_.check();
+    write_truth(k - 1, truth);
+    if (pty_peer_gone()) {
+      rep.stop_reason = "pty peer closed";
+      break;
+    }
+  }
+  if (line_ && !line_->sink_gone()) {
+    if (opt_.fast || pty_ == nullptr) (void)line_->flush();  // what the line would still send
+    if (pty_ != nullptr) (void)pty_->flush(200);
+  }
+  if (truth_ != nullptr) std::fflush(truth_);
+  rep.app = app_->counters();
+  rep.calibration = app_->calibration_state();
+  rep.ticks = k;
+  rep.sim_time_s = static_cast<double>(k) / opt_.rate_hz;
+  rep.wall_time_s = static_cast<double>(wall_.now_us() - wall0) * 1e-6;
+  if (line_) {
+    rep.uart_bytes_accepted = line_->bytes_accepted();
+    rep.uart_bytes_sent = line_->bytes_sent();
+    rep.uart_bytes_lost = line_->bytes_lost();
+  }
+  rep.watchdog_expiries = watchdog_.expiries();
+  rep.spi_bytes = spi_.bytes_clocked();
+  return rep;
+}
+
+}  // namespace ahrs::board

@@ -1,0 +1,87 @@
+// The simulated board: the firmware app (firmware/app) on the Linux backends, two emulated
+// ADS8344 behind a simulated SPI bus fed by the sensor model, a baud-limited UART line, and the
+// run loop that paces ticks in real time or as fast as possible.
+#pragma once
+
+#include <csignal>
+#include <cstdint>
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "ahrs/fw/app.hpp"
+#include "ahrs/hal/linux/file_flash.hpp"
+#include "ahrs/hal/linux/monotonic_clock.hpp"
+#include "ahrs/hal/sim/ads8344_emulator.hpp"
+#include "ahrs/hal/sim/scenario.hpp"
+#include "ahrs/hal/sim/sensor_model.hpp"
+#include "ahrs/hal/sim/sim_time.hpp"
+#include "ahrs/hal/sim/spi_slave.hpp"
+#include "ahrs/hal/sim/uart_line.hpp"
+#include "sim_config.hpp"
+
+namespace ahrs::hal::posix {
+class PtyMaster;
+class SocketCan;
+}  // namespace ahrs::hal::posix
+
+namespace ahrs::board {
+
+struct SimReport {
+  fw::AppCounters app{};
+  proto::CalibrationState calibration = proto::CalibrationState::kMissing;
+  std::uint64_t ticks = 0;
+  double sim_time_s = 0;
+  double wall_time_s = 0;
+  std::uint64_t uart_bytes_accepted = 0;
+  std::uint64_t uart_bytes_sent = 0;
+  std::uint64_t uart_bytes_lost = 0;  ///< sent on the line, not taken by the sink
+  std::uint32_t watchdog_expiries = 0;
+  std::uint64_t spi_bytes = 0;
+  std::string stop_reason;
+};
+
+class BoardSim {
+ public:
+  explicit BoardSim(const SimOptions& options);
+  ~BoardSim();
+  BoardSim(const BoardSim&) = delete;
+  BoardSim& operator=(const BoardSim&) = delete;
+
+  /// Opens the outputs, the truth file and the flash; starts the app. On a pty, prints
+  /// "pty: /dev/pts/N" on stderr. Errors name the device or file in `error`.
+  Status setup(std::string& error);
+
+  /// Runs until the duration ends, `stop` becomes non-zero, or the output goes away.
+  SimReport run(const volatile std::sig_atomic_t& stop);
+
+  [[nodiscard]] const hal::sim::Scenario& scenario() const { return scenario_; }
+
+ private:
+  void apply_fault(double t_s);
+  bool pty_peer_gone();
+  void write_truth(std::uint64_t counter, const hal::sim::Truth& t);
+
+  SimOptions opt_;
+  hal::sim::Scenario scenario_;
+  hal::sim::SensorModel model_;
+  hal::sim::SimClock clock_;
+  hal::sim::LoopTimer timer_;
+  hal::sim::SoftWatchdog watchdog_{clock_};
+  hal::posix::FileFlash flash_;
+  hal::posix::MonotonicClock wall_;
+  hal::sim::SimulatedSpiBus spi_;
+  hal::sim::Ads8344Emulator adc0_;
+  hal::sim::Ads8344Emulator adc1_;
+
+  std::unique_ptr<hal::ByteWriter> sink_;
+  hal::posix::PtyMaster* pty_ = nullptr;  // == sink_ when the output is a pty
+  std::unique_ptr<hal::sim::UartLine> line_;
+  std::unique_ptr<hal::posix::SocketCan> can_;
+  std::unique_ptr<fw::App> app_;
+  std::FILE* truth_ = nullptr;
+  bool fault_applied_ = false;
+  bool pty_peer_seen_ = false;
+};
+
+}  // namespace ahrs::board

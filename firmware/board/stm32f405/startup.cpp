@@ -1,0 +1,190 @@
+// Start-up of the STM32F405 image: the vector table, the reset handler (FPU on, .data copied,
+// .bss and .ccm zeroed, static constructors, main), and the fault handlers.
+//
+// Faults and unexpected interrupts store a FaultRecord in .noinit RAM (kept across the reset),
+// then request a system reset; the board prints the record at the next boot.
+#include <cstddef>
+#include <cstdint>
+
+#include "ahrs/hal/stm32f4/clock_tree.hpp"
+#include "ahrs/hal/stm32f4/regs.hpp"
+#include "fault_record.hpp"
+
+namespace hw = ahrs::hal::stm32f4;
+
+// Linker script symbols (stm32f405.ld).
+extern "C" {
+extern std::uint32_t ahrs_data_start[];
+extern std::uint32_t ahrs_data_end[];
+extern const std::uint32_t ahrs_data_load[];
+extern std::uint32_t ahrs_bss_start[];
+extern std::uint32_t ahrs_bss_end[];
+extern std::uint32_t ahrs_ccm_start[];
+extern std::uint32_t ahrs_ccm_end[];
+extern const char ahrs_stack_top[];
+using InitFunction = void (*)();
+extern InitFunction __preinit_array_start[];
+extern InitFunction __preinit_array_end[];
+extern InitFunction __init_array_start[];
+extern InitFunction __init_array_end[];
+
+int main();
+[[noreturn]] void ahrs_reset_handler();
+void ahrs_default_handler();
+void NMI_Handler();
+void HardFault_Handler();
+void ahrs_fault_entry(const std::uint32_t* frame, std::uint32_t exc_return);
+}
+
+namespace {
+struct VectorTable;
+}
+extern "C" const VectorTable ahrs_vector_table;
+
+namespace ahrs::board {
+
+[[gnu::section(".noinit")]] FaultRecord g_fault_record;
+
+[[noreturn]] void system_reset() {
+  hw::dsb();
+  hw::scb::kAircr.write(hw::scb::kAircrVectKey | hw::scb::kAircrSysResetReq);
+  hw::dsb();
+  for (;;) asm volatile("nop");
+}
+
+}  // namespace ahrs::board
+
+namespace {
+
+// Plain word loops (no memcpy/memset: they would run before .data exists, and the compiler must
+// not turn these loops into calls either).
+[[gnu::optimize("no-tree-loop-distribute-patterns")]] void copy_words(std::uint32_t* dst,
+                                                                      std::uint32_t* end,
+                                                                      const std::uint32_t* src) {
+  while (dst < end) *dst++ = *src++;
+}
+[[gnu::optimize("no-tree-loop-distribute-patterns")]] void zero_words(std::uint32_t* dst,
+                                                                      std::uint32_t* end) {
+  while (dst < end) *dst++ = 0;
+}
+
+void record_fault(std::uint32_t ipsr, const std::uint32_t* frame) {
+  auto& r = ahrs::board::g_fault_record;
+  r.magic = ahrs::board::FaultRecord::kMagic;
+  r.ipsr = ipsr;
+  r.cfsr = hw::scb::kCfsr.read();
+  r.hfsr = hw::scb::kHfsr.read();
+  r.pc = frame != nullptr ? frame[6] : 0;  // stacked r0 r1 r2 r3 r12 lr pc xpsr
+  r.lr = frame != nullptr ? frame[5] : 0;
+  ++r.count;
+}
+
+std::uint32_t read_ipsr() {
+  std::uint32_t v = 0;
+  asm volatile("mrs %0, ipsr" : "=r"(v));
+  return v;
+}
+
+}  // namespace
+
+extern "C" [[noreturn]] void ahrs_reset_handler() {
+  // CP10 and CP11 full access before the first floating-point instruction (ARM DUI 0553 4.6.1).
+  hw::scb::kCpacr.write(hw::scb::kCpacr.read() | (0xFu << 20));
+  hw::dsb();
+  hw::isb();
+  // The table at 0x08000000 (also right when entered from a bootloader that left VTOR elsewhere).
+  hw::scb::kVtor.write(reinterpret_cast<std::uintptr_t>(&ahrs_vector_table));
+  copy_words(ahrs_data_start, ahrs_data_end, ahrs_data_load);
+  zero_words(ahrs_bss_start, ahrs_bss_end);
+  zero_words(ahrs_ccm_start, ahrs_ccm_end);
+  for (InitFunction* f = __preinit_array_start; f < __preinit_array_end; ++f) (*f)();
+  for (InitFunction* f = __init_array_start; f < __init_array_end; ++f) (*f)();
+  (void)main();
+  ahrs::board::system_reset();  // main does not return; if it does, start over
+}
+
+extern "C" void ahrs_default_handler() {
+  record_fault(read_ipsr(), nullptr);
+  ahrs::board::system_reset();
+}
+
+extern "C" void ahrs_fault_entry(const std::uint32_t* frame, std::uint32_t /*exc_return*/) {
+  record_fault(read_ipsr(), frame);
+  ahrs::board::system_reset();
+}
+
+// Hard fault, memory management, bus and usage faults: find the stacked frame (MSP or PSP by
+// EXC_RETURN bit 2) and hand it to ahrs_fault_entry.
+extern "C" [[gnu::naked]] void HardFault_Handler() {
+  asm volatile(
+      "tst lr, #4\n\t"
+      "ite eq\n\t"
+      "mrseq r0, msp\n\t"
+      "mrsne r0, psp\n\t"
+      "mov r1, lr\n\t"
+      "b ahrs_fault_entry\n\t");
+}
+
+extern "C" void NMI_Handler() {
+  // The clock security system is the only NMI source this board enables.
+  if (!hw::handle_clock_security_nmi()) ahrs_default_handler();
+}
+
+// Handlers the backends define (hal/stm32f4/src); weak so the table links without them.
+#define AHRS_WEAK_HANDLER(name) \
+  extern "C" void name() __attribute__((weak, alias("ahrs_default_handler")))
+AHRS_WEAK_HANDLER(SVC_Handler);
+AHRS_WEAK_HANDLER(DebugMon_Handler);
+AHRS_WEAK_HANDLER(PendSV_Handler);
+AHRS_WEAK_HANDLER(SysTick_Handler);
+AHRS_WEAK_HANDLER(CAN1_TX_IRQHandler);
+AHRS_WEAK_HANDLER(CAN1_RX0_IRQHandler);
+AHRS_WEAK_HANDLER(CAN1_SCE_IRQHandler);
+AHRS_WEAK_HANDLER(TIM2_IRQHandler);
+AHRS_WEAK_HANDLER(SPI1_IRQHandler);
+AHRS_WEAK_HANDLER(USART2_IRQHandler);
+#undef AHRS_WEAK_HANDLER
+
+namespace {
+
+using Handler = void (*)();
+
+/// The Cortex-M4 vector table: initial stack pointer, 15 system exceptions, 82 F405 interrupts
+/// (RM0090 table 61). Interrupts this board does not use go to ahrs_default_handler.
+struct VectorTable {
+  const void* initial_sp;
+  Handler system[15];
+  Handler irq[hw::kIrqCount];
+};
+
+constexpr VectorTable make_vector_table() {
+  VectorTable t{};
+  t.initial_sp = ahrs_stack_top;
+  t.system[0] = ahrs_reset_handler;
+  t.system[1] = NMI_Handler;
+  t.system[2] = HardFault_Handler;
+  t.system[3] = HardFault_Handler;  // MemManage: same frame capture
+  t.system[4] = HardFault_Handler;  // BusFault
+  t.system[5] = HardFault_Handler;  // UsageFault
+  // 6..9 reserved
+  t.system[10] = SVC_Handler;
+  t.system[11] = DebugMon_Handler;
+  // 12 reserved
+  t.system[13] = PendSV_Handler;
+  t.system[14] = SysTick_Handler;
+  for (auto& h : t.irq) h = ahrs_default_handler;
+  t.irq[static_cast<unsigned>(hw::Irq::kCan1Tx)] = CAN1_TX_IRQHandler;
+  t.irq[static_cast<unsigned>(hw::Irq::kCan1Rx0)] = CAN1_RX0_IRQHandler;
+  t.irq[static_cast<unsigned>(hw::Irq::kCan1Sce)] = CAN1_SCE_IRQHandler;
+  t.irq[static_cast<unsigned>(hw::Irq::kTim2)] = TIM2_IRQHandler;
+  t.irq[static_cast<unsigned>(hw::Irq::kSpi1)] = SPI1_IRQHandler;
+  t.irq[static_cast<unsigned>(hw::Irq::kUsart2)] = USART2_IRQHandler;
+  return t;
+}
+
+}  // namespace
+
+extern "C"
+    [[gnu::section(".isr_vector"), gnu::used]] constinit const VectorTable ahrs_vector_table =
+        make_vector_table();
+static_assert(sizeof(VectorTable) == 4 * (16 + 82), "F405 vector table: 98 words");

@@ -1,0 +1,317 @@
+// `ahrs calibrate accel|mag|gyro|show|record`: calibrate a board from recorded raw codes and
+// write the calibration file (schema v1) or the board's flash record (docs/calibration.md).
+//
+//   ahrs calibrate accel  (--codes FILE.csv | --gpadc CAPTURE) [--base cal.toml] --out cal.toml
+//                         [--misalignment] [--window N] [--still-std CODES] [--max-tilt DEG]
+//   ahrs calibrate mag    (--codes ... | --gpadc ...) [--base cal.toml] --out cal.toml
+//                         [--paper-only]
+//   ahrs calibrate gyro   (--codes ... | --gpadc ...) [--base cal.toml] --out cal.toml
+//                         [--samples N] [--max-p2p CODES] [--max-variance CODES2]
+//   ahrs calibrate show   --cal cal.toml
+//   ahrs calibrate record --cal cal.toml --out record.bin
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "ahrs/cal/calibration_file.hpp"
+#include "ahrs/cal/code_csv.hpp"
+#include "ahrs/cal/fits.hpp"
+#include "ahrs/common/calibration.hpp"
+#include "ahrs/common/calibration_record.hpp"
+#include "commands.hpp"
+
+namespace ahrs::app {
+namespace {
+
+[[noreturn]] void fail(int code, const std::string& message) {
+  std::fprintf(stderr, "ahrs calibrate: error: %s\n", message.c_str());
+  throw CLI::RuntimeError(code);
+}
+
+struct InputOptions {
+  std::string codes;
+  std::string gpadc;
+  std::string base;
+  std::string out;
+};
+
+void add_input_options(CLI::App* cmd, InputOptions& o) {
+  auto* codes = cmd->add_option("--codes", o.codes,
+                                "CSV of raw codes (header a_x..m_z or c0..c8; docs/calibration.md)");
+  auto* gpadc = cmd->add_option("--gpadc", o.gpadc,
+                                "raw capture of the board's $GPADC stream (paper or checked form)");
+  codes->excludes(gpadc);
+  cmd->add_option("--base", o.base,
+                  "calibration file with the other sections (default: --out when it exists)");
+  cmd->add_option("--out", o.out, "calibration file to write (schema v1)")->required();
+}
+
+std::vector<RawSample> load_samples(const InputOptions& o) {
+  if (o.codes.empty() && o.gpadc.empty()) fail(2, "give --codes FILE.csv or --gpadc CAPTURE");
+  if (!o.codes.empty()) {
+    auto r = cal::read_code_csv(std::filesystem::path(o.codes));
+    if (!r) fail(1, r.error());
+    return std::move(*r);
+  }
+  std::uint64_t rejected = 0;
+  auto r = cal::read_gpadc_capture(std::filesystem::path(o.gpadc), &rejected);
+  if (!r) fail(1, r.error());
+  if (rejected > 0) {
+    std::fprintf(stderr, "ahrs calibrate: %s: %llu rejected sentences skipped\n", o.gpadc.c_str(),
+                 static_cast<unsigned long long>(rejected));
+  }
+  return std::move(*r);
+}
+
+cal::CalibrationFile load_base(const InputOptions& o) {
+  std::string base = o.base;
+  if (base.empty()) {
+    if (!std::filesystem::exists(o.out)) {
+      fail(2, "--out " + o.out +
+                  " does not exist yet: pass --base FILE with the other sections (for example "
+                  "from `ahrs-board-sim --write-calibration FILE` or a datasheet template)");
+    }
+    base = o.out;
+  }
+  auto f = cal::load_calibration_file(base);
+  if (!f) fail(1, f.error());
+  return *f;
+}
+
+void save(const InputOptions& o, const cal::CalibrationFile& f) {
+  // The result must load: the fixed-point step accepts it.
+  if (auto h = cal::HostCalibration::from_file(f, o.out); !h) fail(1, h.error());
+  if (auto s = cal::save_calibration_file(o.out, f); !s) fail(1, s.error());
+  std::printf("wrote %s\n", o.out.c_str());
+}
+
+void print_split(const char* name, const cal::PaperSplit& s, bool with_correction) {
+  std::printf("%s max = [%u, %u, %u]\n%s min = [%u, %u, %u]\n", name, s.max[0], s.max[1], s.max[2],
+              name, s.min[0], s.min[1], s.min[2]);
+  if (with_correction) {
+    for (int i = 0; i < 3; ++i) {
+      std::printf("%s correction row %d: [%+.6f %+.6f %+.6f]  offset %+.6f\n", name, i,
+                  s.correction.matrix[i][0], s.correction.matrix[i][1], s.correction.matrix[i][2],
+                  s.correction.offset[i]);
+    }
+  }
+}
+
+// --------------------------------------------------------------------------------------------
+
+struct AccelOptions {
+  InputOptions in;
+  bool misalignment = false;
+  bool paper_only = false;
+  cal::StillSegmentConfig still{};
+  double max_tilt_deg = 20.0;
+};
+
+void run_accel(const AccelOptions& o) {
+  const auto samples = load_samples(o.in);
+  cal::CalibrationFile f = load_base(o.in);
+  const auto segs = cal::find_still_segments(samples, o.still);
+  std::printf("%zu samples, %zu still positions\n", samples.size(), segs.size());
+  std::vector<cal::Vector3> means;
+  for (const auto& s : segs) {
+    std::printf("  samples %zu..%zu: accel codes %.1f %.1f %.1f\n", s.begin, s.end, s.mean[0],
+                s.mean[1], s.mean[2]);
+    means.push_back({s.mean[0], s.mean[1], s.mean[2]});
+  }
+  auto labelled = cal::label_positions(means, o.max_tilt_deg);
+  if (!labelled) fail(1, labelled.error());
+  auto fit = cal::fit_accel_six_position(*labelled, f.g_mps2, o.misalignment);
+  if (!fit) fail(1, fit.error());
+  std::printf("six-position fit (%s): rms residual %.5f m/s^2 over %zu positions\n",
+              o.misalignment ? "scale + misalignment" : "per-axis scale", fit->rms_residual,
+              fit->points);
+  auto split = cal::to_paper_and_correction(*fit, f.g_mps2, cal::Sensor::kAccel, f.mounting);
+  if (!split) fail(1, split.error());
+  f.accel_max = split->max;
+  f.accel_min = split->min;
+  if (o.paper_only) {
+    f.accel_correction.reset();
+  } else {
+    f.accel_correction = split->correction;
+  }
+  print_split("accel", *split, !o.paper_only);
+  save(o.in, f);
+}
+
+struct MagOptions {
+  InputOptions in;
+  bool paper_only = false;
+  std::size_t min_points = 200;
+};
+
+void run_mag(const MagOptions& o) {
+  const auto samples = load_samples(o.in);
+  cal::CalibrationFile f = load_base(o.in);
+  std::vector<cal::Vector3> pts;
+  std::size_t railed = 0;
+  for (const auto& s : samples) {
+    bool rail = false;
+    for (std::size_t i = 6; i < 9; ++i) rail = rail || s.codes[i] == 0 || s.codes[i] == 0xFFFF;
+    if (rail) {
+      ++railed;
+      continue;
+    }
+    pts.push_back({static_cast<double>(s.codes[6]), static_cast<double>(s.codes[7]),
+                   static_cast<double>(s.codes[8])});
+  }
+  if (railed > 0) std::printf("%zu samples with a railed magnetometer code skipped\n", railed);
+  cal::EllipsoidFitConfig cfg;
+  cfg.field_gauss = f.mag_field_gauss;
+  cfg.min_points = o.min_points;
+  auto fit = cal::fit_mag_ellipsoid(pts, cfg);
+  if (!fit) fail(1, fit.error());
+  std::printf("ellipsoid fit: %zu points, rms |b| residual %.5f gauss (field %.3f gauss)\n",
+              fit->points, fit->rms_residual, f.mag_field_gauss);
+  auto split = cal::to_paper_and_correction(*fit, f.mag_field_gauss, cal::Sensor::kMag, f.mounting);
+  if (!split) fail(1, split.error());
+  f.mag_max = split->max;
+  f.mag_min = split->min;
+  if (o.paper_only) {
+    f.mag_correction.reset();
+  } else {
+    f.mag_correction = split->correction;
+  }
+  print_split("mag", *split, !o.paper_only);
+  save(o.in, f);
+}
+
+struct GyroOptions {
+  InputOptions in;
+  cal::GyroNullConfig cfg{};
+  std::size_t skip = 0;
+};
+
+void run_gyro(const GyroOptions& o) {
+  const auto samples = load_samples(o.in);
+  cal::CalibrationFile f = load_base(o.in);
+  cal::GyroNullEstimator est{o.cfg};
+  std::size_t used = 0;
+  for (std::size_t k = o.skip; k < samples.size(); ++k) {
+    if (est.add(samples[k]) != cal::GyroNullEstimator::State::kCollecting) break;
+    ++used;
+  }
+  const auto st = est.stats();
+  std::printf("gyro null: %u samples, peak-to-peak %u %u %u codes, variance %.2f %.2f %.2f codes^2\n",
+              st.count, st.max_code[0] - st.min_code[0], st.max_code[1] - st.min_code[1],
+              st.max_code[2] - st.min_code[2], st.variance_q8[0] / 256.0,
+              st.variance_q8[1] / 256.0, st.variance_q8[2] / 256.0);
+  auto null = est.null_q15();
+  if (!null) {
+    if (est.state() == cal::GyroNullEstimator::State::kCollecting) {
+      fail(1, "only " + std::to_string(used) + " samples, --samples asks for " +
+                  std::to_string(o.cfg.samples));
+    }
+    fail(1, std::string("the start-up is not usable: ") + to_string(est.state()) +
+                " (keep the board still; check --max-p2p / --max-variance)");
+  }
+  f.gyro_null_codes = cal::Vector3{(*null)[0] / 32768.0, (*null)[1] / 32768.0, (*null)[2] / 32768.0};
+  std::printf("gyro null = [%.5f, %.5f, %.5f] codes\n", (*f.gyro_null_codes)[0],
+              (*f.gyro_null_codes)[1], (*f.gyro_null_codes)[2]);
+  save(o.in, f);
+}
+
+void run_show(const std::string& path) {
+  auto h = cal::HostCalibration::load(path);
+  if (!h) fail(1, h.error());
+  const cal::Calibration& c = h->fixed();
+  static const char* kNames[] = {"accel x", "accel y", "accel z", "gyro x", "gyro y",
+                                 "gyro z",  "mag x",   "mag y",   "mag z"};
+  static const char* kUnits[] = {"m/s^2", "rad/s", "gauss"};
+  std::printf("%s: valid; fixed point: null Q16.15 codes, scale = mant * 2^-shift (Q12.20 out)\n",
+              path.c_str());
+  for (std::size_t i = 0; i < kChannelCount; ++i) {
+    const auto& p = c.channel[i];
+    std::printf("  %-8s null %11d (%10.4f codes)  mant %10d shift %2u  = %.9e %s/code\n",
+                kNames[i], p.null_q15, p.null_codes(), p.scale_mant, p.scale_shift,
+                p.scale_per_code(), kUnits[i / 3]);
+  }
+  std::printf("  gyro null: %s\n", c.gyro_null_valid ? "from the file" : "measured at start-up");
+  std::printf("  accel correction: %s, mag correction: %s\n",
+              h->accel_correction() ? "yes" : "no", h->mag_correction() ? "yes" : "no");
+  std::printf("  flash record: %zu bytes, CRC-32 0x%08X\n", cal::kRecordSize,
+              cal::make_record(c).crc32);
+}
+
+void run_record(const std::string& cal_path, const std::string& out) {
+  auto h = cal::HostCalibration::load(cal_path);
+  if (!h) fail(1, h.error());
+  std::array<std::byte, cal::kRecordSize> bytes{};
+  auto n = cal::serialize(h->fixed(), bytes);
+  if (!n) fail(1, std::string("serialize: ") + n.status().str());
+  std::ofstream f(out, std::ios::binary | std::ios::trunc);
+  if (!f) fail(1, out + ": cannot create");
+  f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(*n));
+  if (!f) fail(1, out + ": write failed");
+  std::printf("wrote %s (%zu bytes, CRC-32 0x%08X)%s\n", out.c_str(), *n,
+              cal::make_record(h->fixed()).crc32,
+              h->accel_correction() || h->mag_correction()
+                  ? "; note: the host-only corrections are not part of the board's record"
+                  : "");
+}
+
+}  // namespace
+
+void add_calibrate_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "calibrate", "Calibrate a board from recorded raw codes; write the calibration file");
+  cmd->require_subcommand(1);
+
+  static AccelOptions accel;
+  auto* a = cmd->add_subcommand(
+      "accel", "Six-position least-squares accelerometer fit (each axis held down and up)");
+  add_input_options(a, accel.in);
+  a->add_flag("--misalignment", accel.misalignment,
+              "fit a full 3x3 matrix (scale, misalignment, cross-axis), not only per-axis scale");
+  a->add_flag("--paper-only", accel.paper_only,
+              "write only max/min (the paper's model), no [accel.correction]");
+  a->add_option("--window", accel.still.window, "samples per stillness window")
+      ->capture_default_str();
+  a->add_option("--still-std", accel.still.max_std_codes,
+                "a window is still when each accel axis std is at most this (codes)")
+      ->capture_default_str();
+  a->add_option("--max-tilt", accel.max_tilt_deg,
+                "largest angle of a position from its axis (deg)")
+      ->capture_default_str();
+  a->callback([] { run_accel(accel); });
+
+  static MagOptions mag;
+  auto* m = cmd->add_subcommand(
+      "mag", "Magnetometer ellipsoid fit (hard and soft iron) from a sweep through all orientations");
+  add_input_options(m, mag.in);
+  m->add_flag("--paper-only", mag.paper_only,
+              "write only max/min (centre and diagonal scale), no [mag.correction]");
+  m->add_option("--min-points", mag.min_points, "fewest samples accepted")->capture_default_str();
+  m->callback([] { run_mag(mag); });
+
+  static GyroOptions gyro;
+  auto* g = cmd->add_subcommand("gyro", "Gyro null from a still recording (writes gyro.null)");
+  add_input_options(g, gyro.in);
+  g->add_option("--samples", gyro.cfg.samples, "samples to average")->capture_default_str();
+  g->add_option("--skip", gyro.skip, "samples to skip at the start")->capture_default_str();
+  g->add_option("--max-p2p", gyro.cfg.max_peak_to_peak_codes, "largest peak-to-peak (codes)")
+      ->capture_default_str();
+  g->add_option("--max-variance", gyro.cfg.max_variance_codes2, "largest variance (codes^2)")
+      ->capture_default_str();
+  g->callback([] { run_gyro(gyro); });
+
+  static std::string show_path;
+  auto* s = cmd->add_subcommand("show", "Check a calibration file and print its fixed-point form");
+  s->add_option("--cal", show_path, "calibration file")->required();
+  s->callback([] { run_show(show_path); });
+
+  static std::string record_cal, record_out;
+  auto* r = cmd->add_subcommand("record", "Write the board's flash calibration record (108 bytes)");
+  r->add_option("--cal", record_cal, "calibration file")->required();
+  r->add_option("--out", record_out, "record file (binary)")->required();
+  r->callback([] { run_record(record_cal, record_out); });
+}
+
+}  // namespace ahrs::app

@@ -1,0 +1,109 @@
+// `ahrs estimate`: the one fixed interface (SPEC section 8).
+//   ahrs estimate --imu-csv IN.csv [--filter NAME] [--frame ned|enu] --out OUT.csv
+// Input format: ahrs/io/imu_csv.hpp. Output columns: ahrs/eval/runner.hpp (AttitudeCsvWriter).
+// Exit codes: 0 ok; 1 bad or unreadable input file (message names FILE:LINE); 2 bad argument
+// value; 3 output cannot be written; CLI11's own codes (>100) for malformed command lines.
+#include <cstdio>
+#include <numbers>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ahrs/estimator/filters.hpp"
+#include "ahrs/eval/runner.hpp"
+#include "ahrs/io/imu_csv.hpp"
+#include "commands.hpp"
+
+namespace ahrs::app {
+namespace {
+
+struct EstimateOptions {
+  std::string imu_csv;
+  std::string filter{est::AnyFilter::kDefaultName};
+  std::string frame = "ned";
+  std::string out;
+  double declination_deg = 0.0;
+  bool quiet = false;
+};
+
+[[noreturn]] void fail(int code, const std::string& message) {
+  std::fprintf(stderr, "ahrs estimate: error: %s\n", message.c_str());
+  throw CLI::RuntimeError(code);
+}
+
+void run_estimate(const EstimateOptions& o) {
+  eval::NavFrame frame{};
+  if (!eval::parse_nav_frame(o.frame, frame)) {
+    fail(2, "--frame: '" + o.frame + "' is not ned or enu");
+  }
+  est::FilterConfig cfg;
+  cfg.declination_rad = o.declination_deg * std::numbers::pi / 180.0;
+  std::optional<est::AnyFilter> filter = est::AnyFilter::make(o.filter, cfg);
+  if (!filter) {
+    std::string names;
+    for (std::string_view n : est::AnyFilter::names()) {
+      names += names.empty() ? "" : ", ";
+      names += n;
+    }
+    fail(2, "--filter: unknown filter '" + o.filter + "' (valid: " + names + ")");
+  }
+
+  io::ImuCsvReader reader;
+  if (!reader.open(o.imu_csv).ok()) fail(1, reader.error());
+  // Open the output only once the input header is good, so a bad input leaves no file behind.
+  eval::AttitudeCsvWriter writer;
+  if (!writer.open(o.out).ok()) fail(3, writer.error());
+
+  eval::FilterRunner runner(std::move(*filter), frame);
+  io::ImuCsvRow row;
+  while (true) {
+    Result<bool> got = reader.next(row);
+    if (!got) {
+      (void)writer.close();
+      if (o.out != "-") std::remove(o.out.c_str());  // no half-written output for a bad input
+      fail(1, reader.error());
+    }
+    if (!*got) break;
+    if (!writer.write(runner.step(row)).ok()) fail(3, writer.error());
+  }
+  if (!writer.close().ok()) fail(3, writer.error());
+
+  if (!o.quiet) {
+    const eval::RunStats& s = runner.stats();
+    const est::Counters& c = runner.filter().counters();
+    std::fprintf(stderr,
+                 "ahrs estimate: %s: %zu rows (%s) -> %s, filter %s, frame %s; %zu non-finite "
+                 "rows skipped, %zu rejected by the filter, %zu without magnetometer; "
+                 "%llu re-initialisations, %llu gaps\n",
+                 o.imu_csv.c_str(), s.rows, reader.file_has_mag() ? "9-axis" : "6-axis",
+                 o.out == "-" ? "stdout" : o.out.c_str(), std::string(runner.filter().name()).c_str(),
+                 o.frame.c_str(), s.skipped_rows, s.rejected_rows, s.mag_missing_rows,
+                 static_cast<unsigned long long>(c.reinitialisations),
+                 static_cast<unsigned long long>(c.gaps));
+  }
+}
+
+}  // namespace
+
+void add_estimate_command(CLI::App& app) {
+  auto opts = std::make_shared<EstimateOptions>();
+  auto* cmd = app.add_subcommand(
+      "estimate",
+      "Run a filter over an IMU CSV file (t, ax ay az [m/s^2], gx gy gz [rad/s], optional mx my "
+      "mz; .csv.gz accepted) and write one attitude row per input row");
+  cmd->add_option("--imu-csv", opts->imu_csv, "Input IMU CSV file (.csv or .csv.gz)")->required();
+  std::string filter_help = "Filter: ";
+  for (std::string_view n : est::AnyFilter::names()) {
+    filter_help += std::string(n) + (n == est::AnyFilter::kDefaultName ? " (default) " : " ");
+  }
+  cmd->add_option("--filter", opts->filter, filter_help);
+  cmd->add_option("--frame", opts->frame,
+                  "Navigation frame of the output quaternion and angles: ned (default) or enu");
+  cmd->add_option("--out", opts->out, "Output CSV file ('-' for stdout)")->required();
+  cmd->add_option("--declination-deg", opts->declination_deg,
+                  "Magnetic declination, degrees east positive (default 0)");
+  cmd->add_flag("--quiet,-q", opts->quiet, "No summary on stderr");
+  cmd->callback([opts] { run_estimate(*opts); });
+}
+
+}  // namespace ahrs::app

@@ -1,0 +1,69 @@
+// `ahrs replay`: a recorded raw log or candump log through the live pipeline.
+#include <unistd.h>
+
+#include <cstdio>
+
+#include "commands.hpp"
+#include "run_options.hpp"
+
+namespace ahrs::app {
+namespace {
+struct ReplayState {
+  RunFlags flags;
+  std::string file;
+  bool realtime = false;
+  double speed = 1.0;
+  std::string interface;
+  bool no_progress = false;
+};
+}  // namespace
+
+void add_replay_command(CLI::App& app) {
+  auto state = std::make_shared<ReplayState>();
+  auto* cmd = app.add_subcommand(
+      "replay",
+      "Replay a recorded log (ahrs raw log, candump -l log, or plain bytes) through the same "
+      "pipeline as `ahrs run`, as fast as possible or in real time");
+  cmd->add_option("FILE", state->file, "Log file (.gz accepted)")->required()->check(CLI::ExistingFile);
+  RunFlags& f = state->flags;
+  add_processing_options(cmd, f, /*outputs=*/true);
+  f.opt["can-base-id"] = cmd->add_option("--can-base-id", f.v.can_base_id,
+                                         "First of the board's six CAN IDs (default 0x100)")
+                             ->check(CLI::Range(0, 0x7FA));
+  cmd->add_flag("--realtime", state->realtime, "Pace by the recorded receive times");
+  cmd->add_option("--speed", state->speed, "With --realtime: time scale (2 = twice as fast)")
+      ->check(CLI::Range(0.001, 1000.0));
+  cmd->add_option("--interface", state->interface,
+                  "candump logs: only frames of this interface (default: all)");
+  cmd->add_flag("--no-progress", state->no_progress, "No progress bar even on a terminal");
+  cmd->footer(
+      "Examples:\n"
+      "  ahrs replay flight.log --calibration board.toml --out flight.csv\n"
+      "  ahrs replay capture.candump --calibration board.toml --filter paper --format jsonl\n"
+      "The output is byte-identical for the same log and options.");
+  cmd->callback([state] {
+    const RunFlags& fl = state->flags;
+    io::RunOptions o = merge_options("replay", fl);
+    if (fl.given("can-base-id")) o.can_base_id = fl.v.can_base_id;
+    o.record.clear();
+    io::SessionConfig cfg;
+    std::string error;
+    if (!io::make_session_config(o, io::InputKind::kLog, state->file, false, cfg, error)) {
+      fail("replay", error);
+    }
+    cfg.log.realtime = state->realtime;
+    cfg.log.speed = state->speed;
+    cfg.log.candump_interface = state->interface;
+    cfg.line_buffered = state->realtime;
+    auto session = io::Session::open(cfg, error);
+    if (!session) fail("replay", error);
+    const bool progress = !state->no_progress && ::isatty(STDERR_FILENO) == 1;
+    run_session("replay", *session, progress);
+    if (session->pipeline().stats().samples == 0) {
+      fail("replay", state->file + ": no sample frames found in this file (" +
+                         session->source().describe() + ")");
+    }
+  });
+}
+
+}  // namespace ahrs::app

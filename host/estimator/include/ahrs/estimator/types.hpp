@@ -1,0 +1,113 @@
+// Value types shared by every filter of the estimator: input sample, configuration, output.
+//
+// Conventions (SPEC section 3):
+//  - body frame: whatever frame the sensor axes define (FRD for our board: x forward, y right,
+//    z down). The filters make no assumption about which body axis points down at rest.
+//  - navigation frame: NED (x north, y east, z down). Use ned_to_enu() (frames.hpp) for ENU.
+//  - quaternion q_nb: scalar first, Hamilton, body-to-navigation (v_n = q_nb v_b q_nb*).
+//  - Euler angles ZYX (yaw psi, pitch theta, roll phi), paper eqs (5)-(7) with arcsin for pitch;
+//    yaw in (-pi, pi].
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstdint>
+
+namespace ahrs::est {
+
+/// One timestamped IMU sample in the body (sensor) frame. dt is taken from successive t_s.
+struct ImuSample {
+  double t_s = 0.0;                                       ///< time stamp, seconds, increasing
+  Eigen::Vector3d accel_mps2 = Eigen::Vector3d::Zero();   ///< specific force, m/s^2 (at rest: -g
+                                                          ///< along the down axis, i.e. +9.81 up)
+  Eigen::Vector3d gyro_radps = Eigen::Vector3d::Zero();   ///< angular rate, rad/s (bias included)
+  Eigen::Vector3d mag = Eigen::Vector3d::Zero();          ///< magnetic field, any fixed unit
+                                                          ///< (gauss, uT); all-zero = absent
+  bool mag_valid = true;  ///< false: no magnetometer in this sample (6-axis operation)
+};
+
+/// Status bits of the last update.
+struct Flags {
+  bool initialised = false;     ///< attitude initialised from accelerometer (+ magnetometer)
+  bool at_rest = false;         ///< rest detected (gyro and accelerometer steady)
+  bool mag_disturbed = false;   ///< magnetometer rejected as disturbed (norm/dip off reference)
+  bool accel_rejected = false;  ///< accelerometer not used (manoeuvre: |f| far from g)
+  bool gated = false;           ///< a measurement failed the Mahalanobis innovation gate
+  bool reinitialised = false;   ///< this sample (re)initialised the filter (start, long gap)
+  bool sample_rejected = false; ///< this sample was rejected (non-finite values, dt <= 0)
+  bool mag_used = false;        ///< the magnetometer corrected heading in this sample
+};
+
+/// Running counters since construction or reset().
+struct Counters {
+  std::uint64_t samples = 0;             ///< update() calls
+  std::uint64_t rejected_nonfinite = 0;  ///< samples with NaN/inf accel or gyro: state unchanged
+  std::uint64_t rejected_time = 0;       ///< samples with dt <= 0 (or non-finite t): ignored
+  std::uint64_t reinitialisations = 0;   ///< initialisations, the first one included
+  std::uint64_t gaps = 0;                ///< gaps longer than max_gap_s (each re-initialises)
+  std::uint64_t mag_ignored = 0;         ///< samples whose magnetometer was invalid/non-finite
+  std::uint64_t accel_rejected = 0;      ///< samples whose accelerometer was not used
+  std::uint64_t mag_rejected = 0;        ///< samples whose magnetometer was not used (disturbed)
+  std::uint64_t gated = 0;               ///< measurement updates refused by the innovation gate
+};
+
+/// The filter output after a sample.
+struct Estimate {
+  double t_s = 0.0;  ///< time of the last accepted sample, s
+  Eigen::Quaterniond q_nb = Eigen::Quaterniond::Identity();  ///< body -> NED, unit, w >= 0 not
+                                                             ///< enforced
+  Eigen::Vector3d euler_rad = Eigen::Vector3d::Zero();  ///< roll, pitch, yaw (ZYX), rad; yaw in
+                                                        ///< (-pi, pi]
+  Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();  ///< estimated gyro bias, body, rad/s
+                                                              ///< (zero for `paper` and `gyro`)
+  /// Covariance of the attitude error as a rotation vector in the NED frame (q = exp(e) q_hat),
+  /// rad^2. For `paper` it is mapped from the 4x4 quaternion covariance; `gyro` grows it from the
+  /// gyro noise density alone.
+  Eigen::Matrix3d attitude_cov_rad2 = Eigen::Matrix3d::Zero();
+  /// Covariance of the gyro bias estimate, (rad/s)^2 (zero for filters without bias state).
+  Eigen::Matrix3d gyro_bias_cov = Eigen::Matrix3d::Zero();
+  Flags flags;
+};
+
+/// Configuration of all filters. Defaults work on real data (BROAD) without tuning; every field
+/// documents which filters read it.
+struct FilterConfig {
+  // ---- all filters
+  double declination_rad = 0.0;  ///< magnetic declination (east positive): true = magnetic + decl
+  double max_gap_s = 0.5;        ///< a gap longer than this re-initialises from accel/mag
+  double gravity_mps2 = 9.81;    ///< magnitude of gravity
+  double gyro_noise_radps_rthz = 0.002;  ///< gyro white-noise density, rad/s/sqrt(Hz)
+
+  // ---- `paper` (section 3.2): measurement noise of the Euler-angle observation z = (phi,th,psi)
+  double paper_roll_pitch_std_rad = 0.05;  ///< std dev of accelerometer roll/pitch
+  double paper_yaw_std_rad = 0.10;         ///< std dev of magnetometer yaw
+  double paper_singular_cos = 0.2;  ///< |cos(pitch)| below this: roll and yaw rows are dropped
+
+  // ---- default filter ("mekf")
+  double gyro_scale_noise = 0.001;  ///< gyro scale/misalignment error as process noise (relative,
+                                    ///< per sqrt(s)): the tilt variance grows by (this |w|)^2 dt
+  double gyro_bias_rw_radps2_rthz = 5e-6;  ///< bias random walk, rad/s^2/sqrt(Hz)
+  double gyro_bias_init_std_radps = 0.02;  ///< initial bias uncertainty (1 sigma), rad/s
+  double accel_std_mps2 = 0.25;   ///< noise of the low-passed NED specific force, m/s^2
+  double accel_lp_tau_s = 1.5;   ///< time constant of the NED-frame accelerometer low-pass, s (the
+                                 ///< mean of a bounded motion's acceleration is zero)
+  double mag_heading_std_rad = 0.4;  ///< heading measurement noise from the magnetometer, rad
+  double accel_reject_mps2 = 2.0;    ///< | |f| - g | above this: accelerometer not used
+  double gate_sigma = 5.0;           ///< Mahalanobis gate (sqrt of chi^2), in sigmas
+  double mag_norm_tol = 0.1;         ///< relative field-norm deviation tolerated
+  double mag_dip_tol_rad = 0.175;    ///< dip deviation tolerated (10 deg)
+  double mag_reject_timeout_s = 60;  ///< after this long disturbed, accept a new steady field
+  double mag_new_time_s = 20;        ///< a new field must be steady this long to be accepted
+  double mag_ref_tau_s = 30;         ///< time constant of the slow reference (norm, dip) tracking
+  double update_period_s = 0.01;     ///< measurement updates run at this period (samples between
+                                     ///< are averaged in the NED frame); 0: every sample
+  double rest_gyro_th_radps = 0.035;  ///< rest: gyro deviation from its low-pass below this (2 deg/s)
+  double rest_accel_th_mps2 = 0.5;    ///< rest: accelerometer deviation from its low-pass below this
+  double rest_min_time_s = 1.5;       ///< rest declared after the conditions hold this long
+  double rest_bias_std_radps = 0.002;  ///< noise of the "rate is zero" bias measurement at rest
+  bool mag_enabled = true;           ///< false: 6-axis operation even when a magnetometer is given
+  bool bias_estimation = true;       ///< false: bias state frozen at zero
+  bool rest_detection = true;        ///< rest detection boosts bias learning
+};
+
+}  // namespace ahrs::est

@@ -1,0 +1,44 @@
+// `gyro`: the paper's Fig. 6(a) baseline, eq. (9) integrated alone.
+#include <cmath>
+
+#include "ahrs/estimator/filters.hpp"
+#include "ahrs/estimator/frames.hpp"
+#include "internal.hpp"
+
+namespace ahrs::est {
+
+GyroFilter::GyroFilter(const FilterConfig& cfg) : cfg_(cfg) { reset(); }
+
+void GyroFilter::reset() {
+  gate_.reset();
+  est_ = Estimate{};
+  counters_ = Counters{};
+}
+
+const Estimate& GyroFilter::update(const ImuSample& s) {
+  double dt = 0.0;
+  switch (gate_.classify(s, counters_, est_.flags, cfg_.max_gap_s, dt)) {
+    case SampleGate::Action::kReject:
+      return est_;
+    case SampleGate::Action::kInitialise: {
+      const bool use_mag = detail::mag_usable(s);
+      if (!use_mag) ++counters_.mag_ignored;
+      est_.q_nb = attitude_from_accel_mag(s.accel_mps2, s.mag, use_mag, cfg_.declination_rad);
+      est_.attitude_cov_rad2 = Eigen::Matrix3d::Identity() * 0.01;
+      est_.flags.initialised = true;
+      break;
+    }
+    case SampleGate::Action::kPropagate:
+      // Eq. (9), q' = 1/2 q (x) [0, w], discretised exactly for a rate constant over dt:
+      // q_k = q_{k-1} (x) exp(w dt).
+      est_.q_nb = (est_.q_nb * quat_exp(s.gyro_radps * dt)).normalized();
+      est_.attitude_cov_rad2 +=
+          Eigen::Matrix3d::Identity() * (cfg_.gyro_noise_radps_rthz * cfg_.gyro_noise_radps_rthz * dt);
+      break;
+  }
+  est_.t_s = s.t_s;
+  est_.euler_rad = euler_zyx(est_.q_nb);
+  return est_;
+}
+
+}  // namespace ahrs::est

@@ -1,0 +1,62 @@
+// Evaluation on the BROAD trials (../shared/data/broad/README.md): run filters over each trial and
+// score them with BROAD's metric (broad_metric.hpp), estimate and truth both sensor-to-ENU.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ahrs/common/status.hpp"
+#include "ahrs/eval/broad_metric.hpp"
+#include "ahrs/estimator/types.hpp"
+#include "ahrs/io/imu_csv.hpp"
+
+namespace ahrs::eval {
+
+/// Published mean RMSEs over the ten trials (BROAD README; the README gives only the means).
+struct PublishedResult {
+  std::string_view filter;
+  RmseDeg mean;
+};
+/// VQF, BasicVQF, Madgwick, Mahony, Fusion, in that order.
+std::span<const PublishedResult> published_results();
+
+/// One trial file loaded in memory: the IMU rows with the ground truth columns qw, qx, qy, qz,
+/// valid in ImuCsvRow::extra (indices kGtW..kValid).
+struct BroadTrial {
+  static constexpr std::size_t kGtW = 0, kGtX = 1, kGtY = 2, kGtZ = 3, kValid = 4;
+  std::string name;  ///< file name without ".csv.gz" / ".csv"
+  std::string path;
+  io::ImuCsvFile data;
+};
+
+/// The trial files in `dir` (*.csv.gz and *.csv), sorted by name. Non-ok when the directory
+/// cannot be read or holds none (error says why).
+Status list_broad_trials(const std::string& dir, std::vector<std::string>& paths,
+                         std::string& error);
+
+/// Loads one trial (IMU columns and ground truth). `error` holds "FILE:LINE: what".
+Status load_broad_trial(const std::string& path, BroadTrial& out, std::string& error);
+
+/// Result of one filter on one trial.
+struct TrialScore {
+  std::string trial;
+  std::string filter;
+  RmseDeg rmse;                  ///< over valid rows with finite truth and a finite estimate
+  std::size_t valid_rows = 0;    ///< rows with valid = 1 and finite ground truth
+  std::size_t missing_est = 0;   ///< of those, rows without an estimate (counted as refused)
+  std::size_t rows = 0;          ///< all rows
+};
+
+/// Runs filter `filter_name` (NED internally, converted to ENU) over `trial` and scores it.
+/// Non-ok for an unknown filter name.
+Status score_trial(const BroadTrial& trial, std::string_view filter_name,
+                   const est::FilterConfig& cfg, TrialScore& out);
+
+/// Plain mean of the trials' RMSEs (BROAD's group figure). NaN when `scores` is empty.
+RmseDeg mean_rmse(std::span<const TrialScore> scores);
+
+}  // namespace ahrs::eval

@@ -1,0 +1,113 @@
+#include "ahrs/eval/broad.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <optional>
+#include <system_error>
+
+#include "ahrs/eval/runner.hpp"
+#include "ahrs/estimator/filters.hpp"
+
+namespace ahrs::eval {
+namespace {
+
+constexpr std::array<PublishedResult, 5> kPublished = {{
+    {"VQF", {3.03, 2.89, 0.76, 0}},
+    {"BasicVQF", {3.59, 3.37, 0.97, 0}},
+    {"Madgwick", {5.79, 5.05, 2.54, 0}},
+    {"Mahony", {9.22, 8.31, 3.55, 0}},
+    {"Fusion", {13.63, 12.59, 3.81, 0}},
+}};
+
+bool ends_with(std::string_view s, std::string_view suffix) {
+  return s.size() >= suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
+}
+
+}  // namespace
+
+std::span<const PublishedResult> published_results() { return kPublished; }
+
+Status list_broad_trials(const std::string& dir, std::vector<std::string>& paths,
+                         std::string& error) {
+  namespace fs = std::filesystem;
+  paths.clear();
+  std::error_code ec;
+  fs::directory_iterator it(dir, ec);
+  if (ec) {
+    error = dir + ": cannot read directory: " + ec.message();
+    return StatusCode::kNotFound;
+  }
+  for (const fs::directory_entry& e : it) {
+    const std::string name = e.path().filename().string();
+    if (e.is_regular_file(ec) && (ends_with(name, ".csv.gz") || ends_with(name, ".csv"))) {
+      paths.push_back(e.path().string());
+    }
+  }
+  std::sort(paths.begin(), paths.end());
+  if (paths.empty()) {
+    error = dir + ": no trial files (*.csv.gz, *.csv)";
+    return StatusCode::kNotFound;
+  }
+  return Status::Ok();
+}
+
+Status load_broad_trial(const std::string& path, BroadTrial& out, std::string& error) {
+  out.path = path;
+  std::string name = std::filesystem::path(path).filename().string();
+  for (std::string_view suffix : {".csv.gz", ".csv"}) {
+    if (ends_with(name, suffix)) {
+      name.resize(name.size() - suffix.size());
+      break;
+    }
+  }
+  out.name = name;
+  return read_imu_csv(path, out.data, error, {"qw", "qx", "qy", "qz", "valid"});
+}
+
+Status score_trial(const BroadTrial& trial, std::string_view filter_name,
+                   const est::FilterConfig& cfg, TrialScore& out) {
+  std::optional<est::AnyFilter> filter = est::AnyFilter::make(filter_name, cfg);
+  if (!filter) return StatusCode::kNotFound;
+  FilterRunner runner(std::move(*filter), NavFrame::kEnu);
+  RmseAccumulator acc;
+  out = {};
+  out.trial = trial.name;
+  out.filter = std::string(filter_name);
+  for (const io::ImuCsvRow& row : trial.data.rows) {
+    const AttitudeRow& a = runner.step(row);
+    const auto& x = row.extra;
+    const Eigen::Quaterniond gt(x[BroadTrial::kGtW], x[BroadTrial::kGtX], x[BroadTrial::kGtY],
+                                x[BroadTrial::kGtZ]);
+    const bool gt_ok = std::isfinite(gt.w()) && std::isfinite(gt.x()) && std::isfinite(gt.y()) &&
+                       std::isfinite(gt.z()) && gt.norm() > 0.5;
+    if (x[BroadTrial::kValid] != 1.0 || !gt_ok) continue;
+    ++out.valid_rows;
+    if (!a.valid || !acc.add(attitude_error(a.q, gt))) ++out.missing_est;
+  }
+  out.rows = runner.stats().rows;
+  out.rmse = acc.result();
+  return Status::Ok();
+}
+
+RmseDeg mean_rmse(std::span<const TrialScore> scores) {
+  RmseDeg m;
+  if (scores.empty()) {
+    m.total = m.heading = m.inclination = std::numeric_limits<double>::quiet_NaN();
+    return m;
+  }
+  for (const TrialScore& s : scores) {
+    m.total += s.rmse.total;
+    m.heading += s.rmse.heading;
+    m.inclination += s.rmse.inclination;
+    m.samples += s.rmse.samples;
+  }
+  const double n = static_cast<double>(scores.size());
+  m.total /= n;
+  m.heading /= n;
+  m.inclination /= n;
+  return m;
+}
+
+}  // namespace ahrs::eval

@@ -1,0 +1,127 @@
+// A complete host session: a frame source, the pipeline, the outputs, an optional recording and
+// the periodic status line. `ahrs run`, `ahrs record` and `ahrs replay` are thin wrappers around
+// it, and it is the C++ API for embedding the estimator in a flight control program:
+//
+//   ahrs::io::SessionConfig cfg;
+//   cfg.input = ahrs::io::InputKind::kSerial;
+//   cfg.device = "/dev/ttyUSB0";
+//   std::string error;
+//   auto cal = ahrs::cal::HostCalibration::load("calibration.toml");   // Expected<>
+//   if (!cal) { fprintf(stderr, "%s\n", cal.error().c_str()); return 1; }
+//   cfg.pipeline.calibration = *cal;
+//   auto session = ahrs::io::Session::open(cfg, error);
+//   if (!session) { fprintf(stderr, "%s\n", error.c_str()); return 1; }
+//   session->set_callback([](const ahrs::io::AttitudeRecord& r) { autopilot.feed(r); });
+//   while (!stop) session->step(50);          // in the AHRS thread; returns within ~50 ms
+//
+// host/io/examples/embed_example.cpp is a complete program. Everything runs on the caller's
+// thread; the callback is called from step().
+#pragma once
+
+#include <csignal>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "ahrs/io/candump_log.hpp"
+#include "ahrs/io/output.hpp"
+#include "ahrs/io/pipeline.hpp"
+#include "ahrs/io/raw_log.hpp"
+#include "ahrs/io/source.hpp"
+
+namespace ahrs::io {
+
+enum class InputKind : std::uint8_t { kSerial, kCan, kLog };
+
+struct SessionConfig {
+  InputKind input = InputKind::kSerial;
+  std::string device;            ///< serial path, CAN interface, or log file
+  std::uint32_t baud = 115200;   ///< serial
+  bool wait_for_device = false;  ///< start even when the device/interface is not there yet
+  LogOptions log;                ///< replay pacing
+  PipelineConfig pipeline;
+  std::string out_path;          ///< "-" stdout, a file, or "" (no record output)
+  OutputFormat out_format = OutputFormat::kCsv;
+  bool line_buffered = true;     ///< flush the output after every record (live)
+  std::string udp_target;        ///< "" none; "HOST:PORT" / ":PORT" / "PORT"
+  UdpFormat udp_format = UdpFormat::kBinary;
+  std::string record_path;       ///< "" none: raw log (serial) or candump log (CAN)
+  double status_interval_s = 5.0;  ///< status line period on stderr (<= 0: never)
+  double duration_s = 0.0;       ///< run() stops after this long (<= 0: until the end / stopped)
+};
+
+/// Snapshot counters for the status line and the API.
+struct SessionStats {
+  double elapsed_s = 0.0;
+  double rate_hz = 0.0;  ///< samples per second over the last status interval
+};
+
+class Session final : private ChunkHandler {
+ public:
+  /// Opens the source, outputs and recording. nullptr with a message in `error`.
+  static std::unique_ptr<Session> open(const SessionConfig& config, std::string& error);
+  ~Session();
+
+  /// Called for every record (from step()).
+  void set_callback(std::function<void(const AttitudeRecord&)> cb);
+  /// Messages (link events, start-up, warnings); default: "ahrs: <message>" on stderr.
+  void set_log(std::function<void(std::string_view)> log);
+
+  /// One iteration: waits at most `timeout_ms` for input and processes it. kOutOfRange: the
+  /// input (a log) has ended; other non-ok: fatal (error_text()).
+  Status step(std::uint32_t timeout_ms);
+
+  /// Runs until the log ends, duration_s elapses or *stop becomes non-zero, printing the status
+  /// line every status_interval_s and, when `progress`, a progress bar for logs. Returns ok at
+  /// a normal end; errors in error_text().
+  Status run(const volatile std::sig_atomic_t* stop, bool progress);
+
+  /// Flushes and closes outputs and the recording; counts incomplete CAN sets.
+  void finish();
+
+  /// The status line (no newline): frames accepted, rejected by cause, lost, rate, link.
+  [[nodiscard]] std::string status_line() const;
+  /// A multi-line final summary.
+  [[nodiscard]] std::string summary() const;
+
+  [[nodiscard]] const Pipeline& pipeline() const { return pipeline_; }
+  [[nodiscard]] const FrameSource& source() const { return *source_; }
+  [[nodiscard]] const std::string& error_text() const { return error_; }
+  [[nodiscard]] std::uint64_t recorded_items() const { return recorded_; }
+
+ private:
+  Session(const SessionConfig& config, Pipeline pipeline, std::unique_ptr<FrameSource> source);
+  void on_bytes(std::int64_t t_us, std::span<const char> bytes) override;
+  void on_can(std::int64_t t_us, const hal::CanFrame& frame, bool error_frame,
+              std::string_view interface) override;
+  void on_link(bool up, std::int64_t t_us, std::string_view message) override;
+  void log(std::string_view text);
+  void print_progress(bool final_line);
+
+  SessionConfig cfg_;
+  Pipeline pipeline_;
+  std::unique_ptr<FrameSource> source_;
+  RecordWriter writer_;
+  UdpSender udp_;
+  Outputs outputs_;
+  RawLogWriter raw_log_;
+  std::FILE* candump_ = nullptr;
+  std::string candump_line_;
+  std::uint64_t recorded_ = 0;
+  std::uint64_t record_errors_ = 0;
+  std::function<void(std::string_view)> log_;
+  std::string error_;
+  std::string last_event_;
+  // Status line rate.
+  std::int64_t start_us_ = 0;
+  std::int64_t last_status_us_ = 0;
+  std::uint64_t last_status_samples_ = 0;
+  double rate_hz_ = 0.0;
+  std::int64_t last_progress_us_ = 0;
+  bool finished_ = false;
+};
+
+}  // namespace ahrs::io

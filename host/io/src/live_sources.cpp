@@ -1,0 +1,265 @@
+// Live sources: serial (with reconnect) and SocketCAN (see source.hpp).
+#include <time.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+
+#include "ahrs/common/can_layout.hpp"
+#include "ahrs/hal/linux/serial_port.hpp"
+#include "ahrs/hal/linux/socketcan.hpp"
+#include "ahrs/io/source.hpp"
+
+namespace ahrs::io {
+namespace {
+
+std::int64_t monotonic_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000 + ts.tv_nsec / 1000000;
+}
+
+void sleep_ms(std::int64_t ms) {
+  if (ms <= 0) return;
+  timespec ts{static_cast<time_t>(ms / 1000), static_cast<long>((ms % 1000) * 1000000)};
+  while (nanosleep(&ts, &ts) != 0) {
+  }
+}
+
+constexpr std::int64_t kBackoffFirstMs = 100;
+constexpr std::int64_t kBackoffMaxMs = 2000;
+
+std::string seconds_text(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f s", s);
+  return buf;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+class SerialSource final : public FrameSource {
+ public:
+  SerialSource(std::string path, std::uint32_t baud) : path_(std::move(path)), baud_(baud) {}
+
+  Status start(bool wait, std::string& error) {
+    const Status s = port_.open(path_, {.baud = baud_});
+    if (s.ok()) return s;
+    if (!wait || s.code() == StatusCode::kInvalidArgument) {
+      error = port_.error_text();
+      return s;
+    }
+    mark_down(realtime_now_us(), port_.error_text(), /*count=*/false);
+    return Status::Ok();
+  }
+
+  Status poll(ChunkHandler& handler, std::uint32_t timeout_ms) override {
+    if (!port_.is_open()) {
+      const std::int64_t now = monotonic_ms();
+      if (now < next_retry_ms_) {
+        sleep_ms(std::min<std::int64_t>(next_retry_ms_ - now, timeout_ms));
+        return Status::Ok();
+      }
+      if (!port_.open(path_, {.baud = baud_}).ok()) {
+        link_.last_error = port_.error_text();
+        backoff_ms_ = std::min(backoff_ms_ * 2, kBackoffMaxMs);
+        next_retry_ms_ = monotonic_ms() + backoff_ms_;
+        return Status::Ok();
+      }
+      const std::int64_t t = realtime_now_us();
+      const double gap_s = static_cast<double>(t - down_since_us_) * 1e-6;
+      link_.outage_s += gap_s;
+      link_.up = true;
+      if (link_.disconnects > 0) ++link_.reconnects;
+      handler.on_link(true, t, path_ + ": device is back after " + seconds_text(gap_s));
+    }
+    auto r = port_.read(buf_, timeout_ms);
+    if (r.ok()) {
+      handler.on_bytes(realtime_now_us(), std::span<const char>(
+                                              reinterpret_cast<const char*>(buf_.data()), *r));
+      return Status::Ok();
+    }
+    if (r.status().code() == StatusCode::kDeadlineExceeded) return Status::Ok();
+    // Any other error: the device is gone (or unusable): close, report, retry with back-off.
+    const std::string why = port_.error_text();
+    port_.close();
+    const std::int64_t t = realtime_now_us();
+    mark_down(t, why, /*count=*/true);
+    handler.on_link(false, t, why + "; retrying");
+    return Status::Ok();
+  }
+
+  [[nodiscard]] SourceKind kind() const override { return SourceKind::kSerial; }
+  [[nodiscard]] std::string describe() const override {
+    return "serial " + path_ + " @ " + std::to_string(baud_);
+  }
+
+ private:
+  void mark_down(std::int64_t t_us, const std::string& why, bool count) {
+    link_.up = false;
+    if (count) ++link_.disconnects;
+    link_.last_error = why;
+    down_since_us_ = t_us;
+    backoff_ms_ = kBackoffFirstMs;
+    next_retry_ms_ = monotonic_ms() + backoff_ms_;
+  }
+
+  std::string path_;
+  std::uint32_t baud_;
+  hal::posix::SerialPort port_;
+  std::array<std::byte, 4096> buf_{};
+  std::int64_t down_since_us_ = 0;
+  std::int64_t backoff_ms_ = kBackoffFirstMs;
+  std::int64_t next_retry_ms_ = 0;
+};
+
+// ---------------------------------------------------------------------------------------------
+
+class CanSource final : public FrameSource {
+ public:
+  CanSource(std::string interface, std::uint16_t base_id)
+      : interface_(std::move(interface)), base_id_(base_id) {
+    for (std::uint32_t i = 0; i < proto::kIdCount; ++i) {
+      options_.filters.push_back({.id = base_id_ + i, .mask = 0x7FF, .extended = false});
+    }
+    options_.error_frames = true;
+  }
+
+  Status start(bool wait, std::string& error) {
+    const Status s = can_.open(interface_, options_);
+    if (s.ok()) return s;
+    if (!wait || s.code() == StatusCode::kUnavailable) {  // kUnavailable: no SocketCAN at all
+      error = can_.error_text();
+      return s;
+    }
+    mark_down(realtime_now_us(), can_.error_text(), false);
+    reopen_ = true;
+    return Status::Ok();
+  }
+
+  Status poll(ChunkHandler& handler, std::uint32_t timeout_ms) override {
+    if (reopen_) {
+      const std::int64_t now = monotonic_ms();
+      if (now < next_retry_ms_) {
+        sleep_ms(std::min<std::int64_t>(next_retry_ms_ - now, timeout_ms));
+        return Status::Ok();
+      }
+      if (!can_.open(interface_, options_).ok()) {
+        link_.last_error = can_.error_text();
+        backoff_ms_ = std::min(backoff_ms_ * 2, kBackoffMaxMs);
+        next_retry_ms_ = monotonic_ms() + backoff_ms_;
+        return Status::Ok();
+      }
+      reopen_ = false;
+      drops_base_ += last_drops_;  // a new socket counts its drops from zero
+      last_drops_ = 0;
+    }
+    // One blocking wait, then drain what is queued without waiting.
+    std::uint32_t wait = timeout_ms;
+    for (int i = 0; i < 256; ++i) {
+      auto rx = can_.receive_detailed(wait);
+      wait = 0;
+      if (!rx.ok()) {
+        if (rx.status().code() == StatusCode::kDeadlineExceeded) break;
+        const std::int64_t t = realtime_now_us();
+        if (link_.up) {
+          mark_down(t, can_.error_text(), true);
+          handler.on_link(false, t, can_.error_text() + "; waiting for it to come back");
+        }
+        if (can_.needs_reopen()) {
+          can_.close();
+          reopen_ = true;
+        } else if (rx.status().code() != StatusCode::kUnavailable) {
+          return rx.status();
+        }
+        break;
+      }
+      const std::int64_t t_us = static_cast<std::int64_t>((rx->kernel_time_ns + 500) / 1000);
+      if (!link_.up) {
+        const double gap_s = static_cast<double>(t_us - down_since_us_) * 1e-6;
+        link_.outage_s += std::max(0.0, gap_s);
+        link_.up = true;
+        ++link_.reconnects;
+        handler.on_link(true, t_us, interface_ + ": frames again after " + seconds_text(gap_s));
+      }
+      last_drops_ = rx->kernel_drops;
+      link_.can_kernel_drops = drops_base_ + last_drops_;
+      link_.can_bad_size = can_.counters().bad_size;
+      handler.on_can(t_us, rx->frame, rx->error_frame, interface_);
+    }
+    return Status::Ok();
+  }
+
+  [[nodiscard]] SourceKind kind() const override { return SourceKind::kCan; }
+  [[nodiscard]] std::string describe() const override { return "can " + interface_; }
+
+ private:
+  void mark_down(std::int64_t t_us, const std::string& why, bool count) {
+    link_.up = false;
+    if (count) ++link_.disconnects;
+    link_.last_error = why;
+    down_since_us_ = t_us;
+    backoff_ms_ = kBackoffFirstMs;
+    next_retry_ms_ = monotonic_ms() + backoff_ms_;
+  }
+
+  std::string interface_;
+  std::uint16_t base_id_;
+  hal::posix::SocketCanOptions options_;
+  hal::posix::SocketCan can_;
+  bool reopen_ = false;
+  std::int64_t down_since_us_ = 0;
+  std::int64_t backoff_ms_ = kBackoffFirstMs;
+  std::int64_t next_retry_ms_ = 0;
+  std::uint64_t drops_base_ = 0;
+  std::uint32_t last_drops_ = 0;
+};
+
+}  // namespace
+
+std::int64_t realtime_now_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000 + (ts.tv_nsec + 500) / 1000;
+}
+
+std::string_view to_string(SourceKind k) {
+  switch (k) {
+    case SourceKind::kSerial:
+      return "serial";
+    case SourceKind::kCan:
+      return "can";
+    case SourceKind::kRawLog:
+      return "raw log";
+    case SourceKind::kCandumpLog:
+      return "candump log";
+    case SourceKind::kPlainBytes:
+      return "plain bytes";
+  }
+  return "unknown";
+}
+
+std::unique_ptr<FrameSource> open_serial_source(const std::string& path, std::uint32_t baud,
+                                                bool wait, std::string& error) {
+  if (!hal::posix::is_supported_baud(baud)) {
+    error = "unsupported baud rate " + std::to_string(baud) +
+            " (use 115200, 230400, 460800 or 921600)";
+    return nullptr;
+  }
+  auto s = std::make_unique<SerialSource>(path, baud);
+  if (!s->start(wait, error).ok()) return nullptr;
+  return s;
+}
+
+std::unique_ptr<FrameSource> open_can_source(const std::string& interface,
+                                             std::uint16_t base_id, bool wait,
+                                             std::string& error) {
+  if (!proto::CanLayout{base_id}.validate().ok()) {
+    error = "CAN base ID out of range (base + 5 must be <= 0x7FF)";
+    return nullptr;
+  }
+  auto s = std::make_unique<CanSource>(interface, base_id);
+  if (!s->start(wait, error).ok()) return nullptr;
+  return s;
+}
+
+}  // namespace ahrs::io

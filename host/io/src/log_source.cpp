@@ -1,0 +1,248 @@
+// Recorded logs as a frame source: ahrs raw log, candump -l log, plain bytes (see source.hpp).
+#include <sys/stat.h>
+#include <time.h>
+#include <zlib.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <vector>
+
+#include "ahrs/io/candump_log.hpp"
+#include "ahrs/io/raw_log.hpp"
+#include "ahrs/io/source.hpp"
+
+namespace ahrs::io {
+namespace {
+
+std::int64_t monotonic_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+void sleep_us(std::int64_t us) {
+  if (us <= 0) return;
+  timespec ts{static_cast<time_t>(us / 1000000), static_cast<long>((us % 1000000) * 1000)};
+  while (nanosleep(&ts, &ts) != 0) {
+  }
+}
+
+constexpr std::size_t kReadBlock = 1 << 20;
+constexpr std::size_t kMaxLine = 1 << 20;  // longer "lines" are malformed (raw logs split at 4k)
+
+class LogSource final : public FrameSource {
+ public:
+  ~LogSource() override {
+    if (gz_ != nullptr) gzclose(gz_);
+  }
+
+  bool open(const std::string& path, const LogOptions& options, std::string& error) {
+    path_ = path;
+    options_ = options;
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) {
+      error = path + ": cannot open: " + std::strerror(errno);
+      return false;
+    }
+    if (S_ISDIR(st.st_mode)) {
+      error = path + ": is a directory";
+      return false;
+    }
+    file_size_ = static_cast<double>(st.st_size);
+    gz_ = gzopen(path.c_str(), "rb");
+    if (gz_ == nullptr) {
+      error = path + ": cannot open: " + std::strerror(errno);
+      return false;
+    }
+    gzbuffer(gz_, 256 * 1024);
+    if (!fill()) {
+      error = path + ": read error";
+      return false;
+    }
+    // Detect the format from the first line.
+    const std::string_view head(buf_.data() + pos_, end_ - pos_);
+    const std::string_view first = head.substr(0, head.find('\n'));
+    if (first.substr(0, kRawLogMagic.size()) == kRawLogMagic) {
+      kind_ = SourceKind::kRawLog;
+    } else {
+      CandumpRecord rec;
+      kind_ = !first.empty() && first.front() == '(' &&
+                      parse_candump_line(first, rec) != CandumpParse::kMalformed
+                  ? SourceKind::kCandumpLog
+                  : SourceKind::kPlainBytes;
+    }
+    return true;
+  }
+
+  Status poll(ChunkHandler& handler, std::uint32_t timeout_ms) override {
+    if (eof_ && pos_ >= end_) return StatusCode::kOutOfRange;
+    const std::int64_t budget_end = monotonic_us() + static_cast<std::int64_t>(timeout_ms) * 1000;
+    if (kind_ == SourceKind::kPlainBytes) {
+      // Plain bytes have no times: deliver blocks, time 0 (no arrival-time information).
+      if (pos_ >= end_ && !fill()) return read_error();
+      if (pos_ >= end_) return StatusCode::kOutOfRange;
+      handler.on_bytes(0, std::span<const char>(buf_.data() + pos_, end_ - pos_));
+      consumed_ += end_ - pos_;
+      pos_ = end_;
+      return Status::Ok();
+    }
+    for (int lines = 0; lines < 8192; ++lines) {
+      std::string_view line;
+      if (!next_line(line)) {
+        if (error_.empty()) return StatusCode::kOutOfRange;
+        return StatusCode::kDataLoss;
+      }
+      ++line_no_;
+      if (line.empty() || line.front() == '#') {
+        consumed_line();
+        continue;
+      }
+      std::int64_t t_us = 0;
+      bool ok = false;
+      if (kind_ == SourceKind::kRawLog) {
+        ok = parse_raw_log_line(line, raw_);
+        t_us = raw_.t_us;
+      } else {
+        const CandumpParse p = parse_candump_line(line, can_);
+        if (p == CandumpParse::kFd) {
+          ++link_.log_fd_frames;
+          consumed_line();
+          continue;
+        }
+        ok = p == CandumpParse::kOk;
+        t_us = can_.t_us;
+      }
+      if (!ok) {
+        if (link_.log_malformed++ == 0) link_.log_first_bad_line = line_no_;
+        consumed_line();
+        continue;
+      }
+      if (options_.realtime) {
+        if (!paced_) {
+          paced_ = true;
+          wall0_us_ = monotonic_us();
+          log0_us_ = t_us;
+        }
+        const double speed = options_.speed > 0 ? options_.speed : 1.0;
+        const std::int64_t target =
+            wall0_us_ + static_cast<std::int64_t>(static_cast<double>(t_us - log0_us_) / speed);
+        const std::int64_t now = monotonic_us();
+        if (target > now) {
+          if (target > budget_end) {  // not yet: keep the line for the next poll
+            --line_no_;
+            sleep_us(budget_end - now);
+            return Status::Ok();
+          }
+          sleep_us(target - now);
+        }
+      }
+      consumed_line();
+      if (kind_ == SourceKind::kRawLog) {
+        handler.on_bytes(t_us, raw_.bytes);
+      } else {
+        if (!options_.candump_interface.empty() && can_.interface != options_.candump_interface) {
+          continue;
+        }
+        handler.on_can(t_us, can_.frame, can_.error_frame, can_.interface);
+      }
+      if (options_.realtime && monotonic_us() >= budget_end) break;
+    }
+    return Status::Ok();
+  }
+
+  [[nodiscard]] SourceKind kind() const override { return kind_; }
+  [[nodiscard]] std::string describe() const override {
+    return std::string(to_string(kind_)) + " " + path_;
+  }
+  [[nodiscard]] double progress() const override {
+    if (file_size_ <= 0) return 1.0;
+    const double off = static_cast<double>(gzoffset(gz_));
+    return std::clamp(off / file_size_, 0.0, 1.0);
+  }
+
+ private:
+  Status read_error() {
+    error_ = path_ + ": read error";
+    return StatusCode::kDataLoss;
+  }
+
+  // Appends the next block to the buffer. false on a read error.
+  bool fill() {
+    if (eof_) return true;
+    if (pos_ > 0) {  // keep the unconsumed tail at the front
+      std::memmove(buf_.data(), buf_.data() + pos_, end_ - pos_);
+      end_ -= pos_;
+      pos_ = 0;
+    }
+    if (buf_.size() < end_ + kReadBlock) buf_.resize(end_ + kReadBlock);
+    const int n = gzread(gz_, buf_.data() + end_, static_cast<unsigned>(kReadBlock));
+    if (n < 0) return false;
+    if (n == 0) eof_ = true;
+    end_ += static_cast<std::size_t>(n);
+    return true;
+  }
+
+  // The next line (without "\n"); false at the end (error_ set on a read error).
+  bool next_line(std::string_view& line) {
+    for (;;) {
+      const char* start = buf_.data() + pos_;
+      const void* nl = std::memchr(start, '\n', end_ - pos_);
+      if (nl != nullptr) {
+        const auto len = static_cast<std::size_t>(static_cast<const char*>(nl) - start);
+        line = std::string_view(start, len);
+        line_len_ = len + 1;
+        return true;
+      }
+      if (eof_) {
+        if (pos_ >= end_) return false;
+        line = std::string_view(start, end_ - pos_);  // last line without "\n" (cut short)
+        line_len_ = end_ - pos_;
+        return true;
+      }
+      if (end_ - pos_ > kMaxLine) {  // absurdly long: skip it as malformed
+        if (link_.log_malformed++ == 0) link_.log_first_bad_line = line_no_ + 1;
+        pos_ = end_;
+      }
+      if (!fill()) {
+        error_ = path_ + ": read error";
+        return false;
+      }
+    }
+  }
+
+  void consumed_line() {
+    pos_ += line_len_;
+    consumed_ += line_len_;
+    line_len_ = 0;
+  }
+
+  std::string path_;
+  LogOptions options_;
+  gzFile gz_ = nullptr;
+  double file_size_ = 0;
+  SourceKind kind_ = SourceKind::kPlainBytes;
+  std::vector<char> buf_;
+  std::size_t pos_ = 0;
+  std::size_t end_ = 0;
+  std::size_t line_len_ = 0;
+  std::uint64_t consumed_ = 0;
+  std::uint64_t line_no_ = 0;
+  bool eof_ = false;
+  RawLogLine raw_;
+  CandumpRecord can_;
+  bool paced_ = false;
+  std::int64_t wall0_us_ = 0;
+  std::int64_t log0_us_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<FrameSource> open_log_source(const std::string& path, const LogOptions& options,
+                                             std::string& error) {
+  auto s = std::make_unique<LogSource>();
+  if (!s->open(path, options, error)) return nullptr;
+  return s;
+}
+
+}  // namespace ahrs::io

@@ -1,0 +1,266 @@
+// CSV / JSON lines / UDP outputs (see output.hpp).
+#include "ahrs/io/output.hpp"
+
+#include <arpa/inet.h>
+#include <netdb.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+
+namespace ahrs::io {
+namespace {
+
+void put_fixed(double v, int decimals, std::string& out) {
+  if (!std::isfinite(v)) {
+    out += "nan";
+    return;
+  }
+  if (v == 0.0) v = 0.0;  // no "-0.000"
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed, decimals);
+  // "-0.000000" for tiny negatives: print as positive zero for stable diffs.
+  std::string_view s(buf, static_cast<std::size_t>(r.ptr - buf));
+  if (s.front() == '-' && s.find_first_not_of("-0.") == std::string_view::npos) s.remove_prefix(1);
+  out.append(s);
+}
+
+void put_uint(std::uint64_t v, std::string& out) {
+  char buf[24];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, r.ptr);
+}
+
+void put_le(unsigned char* p, std::uint64_t v, int bytes) {
+  for (int i = 0; i < bytes; ++i) p[i] = static_cast<unsigned char>(v >> (8 * i));
+}
+void put_f64(unsigned char* p, double v) {
+  std::uint64_t u = 0;
+  std::memcpy(&u, &v, sizeof u);
+  put_le(p, u, 8);
+}
+
+}  // namespace
+
+std::string_view csv_header() {
+  return "t,t_host,counter,qw,qx,qy,qz,roll,pitch,yaw,bias_x,bias_y,bias_z,att_std,lost,flags,"
+         "form\n";
+}
+
+void append_csv(const AttitudeRecord& r, std::string& out) {
+  put_fixed(r.t_s, 6, out);
+  out.push_back(',');
+  put_fixed(r.t_host_s, 6, out);
+  out.push_back(',');
+  put_uint(r.counter, out);
+  for (double v : r.q) {
+    out.push_back(',');
+    put_fixed(v, 9, out);
+  }
+  for (double v : r.euler_deg) {
+    out.push_back(',');
+    put_fixed(v, 6, out);
+  }
+  for (double v : r.gyro_bias_radps) {
+    out.push_back(',');
+    put_fixed(v, 9, out);
+  }
+  out.push_back(',');
+  put_fixed(r.attitude_std_deg, 6, out);
+  out.push_back(',');
+  put_uint(r.lost, out);
+  out.push_back(',');
+  put_uint(r.flags, out);
+  out.push_back(',');
+  out.append(to_string(r.form));
+  out.push_back('\n');
+}
+
+void append_jsonl(const AttitudeRecord& r, std::string& out) {
+  out += "{\"t\":";
+  put_fixed(r.t_s, 6, out);
+  out += ",\"t_host\":";
+  put_fixed(r.t_host_s, 6, out);
+  out += ",\"counter\":";
+  put_uint(r.counter, out);
+  out += ",\"q\":[";
+  for (std::size_t i = 0; i < 4; ++i) {
+    if (i) out.push_back(',');
+    put_fixed(r.q[i], 9, out);
+  }
+  out += "],\"rpy_deg\":[";
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (i) out.push_back(',');
+    put_fixed(r.euler_deg[i], 6, out);
+  }
+  out += "],\"bias_radps\":[";
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (i) out.push_back(',');
+    put_fixed(r.gyro_bias_radps[i], 9, out);
+  }
+  out += "],\"att_std_deg\":";
+  put_fixed(r.attitude_std_deg, 6, out);
+  out += ",\"lost\":";
+  put_uint(r.lost, out);
+  out += ",\"flags\":";
+  put_uint(r.flags, out);
+  out += ",\"form\":\"";
+  out.append(to_string(r.form));
+  out += "\"}\n";
+}
+
+void encode_udp_datagram(const AttitudeRecord& r, std::uint32_t sequence,
+                         std::array<unsigned char, kUdpDatagramBytes>& out) {
+  unsigned char* p = out.data();
+  p[0] = 'A';
+  p[1] = 'H';
+  p[2] = 'R';
+  p[3] = '1';
+  put_le(p + 4, r.flags, 4);
+  put_le(p + 8, r.counter, 8);
+  put_f64(p + 16, r.t_s);
+  for (std::size_t i = 0; i < 4; ++i) put_f64(p + 24 + 8 * i, r.q[i]);
+  for (std::size_t i = 0; i < 3; ++i) put_f64(p + 56 + 8 * i, r.euler_deg[i]);
+  for (std::size_t i = 0; i < 3; ++i) put_f64(p + 80 + 8 * i, r.gyro_bias_radps[i]);
+  put_le(p + 104, r.lost, 4);
+  put_le(p + 108, sequence, 4);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+RecordWriter::~RecordWriter() { close(); }
+
+Status RecordWriter::open(const std::string& path, OutputFormat format, bool line_buffered) {
+  close();
+  path_ = path;
+  format_ = format;
+  line_buffered_ = line_buffered;
+  if (path == "-") {
+    f_ = stdout;
+    owned_ = false;
+  } else {
+    f_ = std::fopen(path.c_str(), "wb");
+    if (f_ == nullptr) {
+      error_ = path + ": cannot create: " + std::strerror(errno);
+      return StatusCode::kUnavailable;
+    }
+    owned_ = true;
+  }
+  if (format_ == OutputFormat::kCsv) {
+    const auto h = csv_header();
+    if (std::fwrite(h.data(), 1, h.size(), f_) != h.size()) {
+      error_ = path_ + ": write failed: " + std::strerror(errno);
+      return StatusCode::kDataLoss;
+    }
+    if (line_buffered_) std::fflush(f_);
+  }
+  return Status::Ok();
+}
+
+Status RecordWriter::write(const AttitudeRecord& r) {
+  if (f_ == nullptr) return StatusCode::kFailedPrecondition;
+  line_.clear();
+  if (format_ == OutputFormat::kCsv) {
+    append_csv(r, line_);
+  } else {
+    append_jsonl(r, line_);
+  }
+  if (std::fwrite(line_.data(), 1, line_.size(), f_) != line_.size() ||
+      (line_buffered_ && std::fflush(f_) != 0)) {
+    error_ = (path_ == "-" ? std::string("stdout") : path_) + ": write failed: " +
+             std::strerror(errno);
+    return StatusCode::kDataLoss;
+  }
+  return Status::Ok();
+}
+
+void RecordWriter::close() {
+  if (f_ != nullptr) {
+    std::fflush(f_);
+    if (owned_) std::fclose(f_);
+    f_ = nullptr;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+bool parse_udp_target(std::string_view text, sockaddr_in& out, std::string& error) {
+  std::string host = "127.0.0.1";
+  std::string_view port_text = text;
+  if (const std::size_t colon = text.rfind(':'); colon != std::string_view::npos) {
+    if (colon > 0) host.assign(text.substr(0, colon));
+    port_text = text.substr(colon + 1);
+  }
+  unsigned port = 0;
+  auto r = std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
+  if (port_text.empty() || r.ec != std::errc{} || r.ptr != port_text.data() + port_text.size() ||
+      port == 0 || port > 65535) {
+    error = "bad UDP target '" + std::string(text) + "' (expected HOST:PORT, PORT 1..65535)";
+    return false;
+  }
+  addrinfo hints{};
+  hints.ai_family = AF_INET;
+  hints.ai_socktype = SOCK_DGRAM;
+  addrinfo* res = nullptr;
+  const int rc = ::getaddrinfo(host.c_str(), nullptr, &hints, &res);
+  if (rc != 0 || res == nullptr) {
+    error = "cannot resolve UDP host '" + host + "': " + ::gai_strerror(rc);
+    return false;
+  }
+  std::memcpy(&out, res->ai_addr, sizeof out);
+  ::freeaddrinfo(res);
+  out.sin_port = htons(static_cast<std::uint16_t>(port));
+  return true;
+}
+
+UdpSender::~UdpSender() { close(); }
+
+Status UdpSender::open(std::string_view target, UdpFormat format) {
+  close();
+  format_ = format;
+  if (!parse_udp_target(target, addr_, error_)) return StatusCode::kInvalidArgument;
+  fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (fd_ < 0) {
+    error_ = std::string("cannot create a UDP socket: ") + std::strerror(errno);
+    return StatusCode::kUnavailable;
+  }
+  return Status::Ok();
+}
+
+void UdpSender::send(const AttitudeRecord& r) {
+  if (fd_ < 0) return;
+  ssize_t n = 0;
+  std::size_t want = 0;
+  if (format_ == UdpFormat::kBinary) {
+    std::array<unsigned char, kUdpDatagramBytes> d{};
+    encode_udp_datagram(r, seq_, d);
+    want = d.size();
+    n = ::sendto(fd_, d.data(), d.size(), 0, reinterpret_cast<const sockaddr*>(&addr_),
+                 sizeof addr_);
+  } else {
+    line_.clear();
+    append_jsonl(r, line_);
+    want = line_.size();
+    n = ::sendto(fd_, line_.data(), line_.size(), 0, reinterpret_cast<const sockaddr*>(&addr_),
+                 sizeof addr_);
+  }
+  ++seq_;
+  if (n == static_cast<ssize_t>(want)) {
+    ++sent_;
+  } else {
+    ++errors_;
+    error_ = std::string("UDP send failed: ") + (n < 0 ? std::strerror(errno) : "short write");
+  }
+}
+
+void UdpSender::close() {
+  if (fd_ >= 0) {
+    ::close(fd_);
+    fd_ = -1;
+  }
+}
+
+}  // namespace ahrs::io

@@ -1,0 +1,189 @@
+// Raw log format (see raw_log.hpp).
+#include "ahrs/io/raw_log.hpp"
+
+#include <cerrno>
+#include <charconv>
+#include <cstring>
+
+namespace ahrs::io {
+namespace {
+
+constexpr char kHex[] = "0123456789ABCDEF";
+
+int hex_value(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  return -1;
+}
+
+}  // namespace
+
+void escape_bytes(std::span<const char> bytes, std::string& out) {
+  for (const char ch : bytes) {
+    const auto b = static_cast<unsigned char>(ch);
+    if (b >= 0x21 && b <= 0x7E && b != '\\') {
+      out.push_back(ch);
+    } else if (b == '\\') {
+      out += "\\\\";
+    } else if (b == '\r') {
+      out += "\\r";
+    } else if (b == '\n') {
+      out += "\\n";
+    } else if (b == '\t') {
+      out += "\\t";
+    } else {
+      out += "\\x";
+      out.push_back(kHex[b >> 4]);
+      out.push_back(kHex[b & 0xF]);
+    }
+  }
+}
+
+bool unescape_bytes(std::string_view field, std::vector<char>& out) {
+  out.clear();
+  for (std::size_t i = 0; i < field.size(); ++i) {
+    const auto b = static_cast<unsigned char>(field[i]);
+    if (b != '\\') {
+      if (b < 0x21 || b > 0x7E) return false;
+      out.push_back(field[i]);
+      continue;
+    }
+    if (++i >= field.size()) return false;
+    switch (field[i]) {
+      case '\\':
+        out.push_back('\\');
+        break;
+      case 'r':
+        out.push_back('\r');
+        break;
+      case 'n':
+        out.push_back('\n');
+        break;
+      case 't':
+        out.push_back('\t');
+        break;
+      case 'x': {
+        if (i + 2 >= field.size()) return false;
+        const int hi = hex_value(field[i + 1]);
+        const int lo = hex_value(field[i + 2]);
+        if (hi < 0 || lo < 0) return false;
+        out.push_back(static_cast<char>((hi << 4) | lo));
+        i += 2;
+        break;
+      }
+      default:
+        return false;
+    }
+  }
+  return true;
+}
+
+void append_time_us(std::int64_t t_us, std::string& out) {
+  if (t_us < 0) t_us = 0;
+  char buf[32];
+  auto r = std::to_chars(buf, buf + sizeof buf, t_us / 1000000);
+  out.append(buf, r.ptr);
+  out.push_back('.');
+  const auto frac = static_cast<int>(t_us % 1000000);
+  char f[6];
+  int v = frac;
+  for (int k = 5; k >= 0; --k) {
+    f[k] = static_cast<char>('0' + v % 10);
+    v /= 10;
+  }
+  out.append(f, 6);
+}
+
+bool parse_time_us(std::string_view s, std::int64_t& t_us) {
+  const std::size_t dot = s.find('.');
+  const std::string_view secs = s.substr(0, dot);
+  if (secs.empty() || secs.size() > 12) return false;
+  std::int64_t sec = 0;
+  for (char c : secs) {
+    if (c < '0' || c > '9') return false;
+    sec = sec * 10 + (c - '0');
+  }
+  std::int64_t us = 0;
+  if (dot != std::string_view::npos) {
+    const std::string_view frac = s.substr(dot + 1);
+    if (frac.empty() || frac.size() > 6) return false;
+    int digits = 0;
+    for (char c : frac) {
+      if (c < '0' || c > '9') return false;
+      us = us * 10 + (c - '0');
+      ++digits;
+    }
+    for (; digits < 6; ++digits) us *= 10;
+  }
+  t_us = sec * 1000000 + us;
+  return true;
+}
+
+bool parse_raw_log_line(std::string_view line, RawLogLine& out) {
+  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);  // tolerate CRLF files
+  const std::size_t sp = line.find(' ');
+  if (sp == std::string_view::npos || sp == 0) return false;
+  if (!parse_time_us(line.substr(0, sp), out.t_us)) return false;
+  return unescape_bytes(line.substr(sp + 1), out.bytes);
+}
+
+RawLogWriter::~RawLogWriter() { close(); }
+
+Status RawLogWriter::open(const std::string& path, std::string_view source_note) {
+  close();
+  path_ = path;
+  f_ = std::fopen(path.c_str(), "wb");
+  if (f_ == nullptr) {
+    error_ = path + ": cannot create: " + std::strerror(errno);
+    return StatusCode::kUnavailable;
+  }
+  std::string header(kRawLogMagic);
+  if (!source_note.empty()) {
+    header.push_back(' ');
+    header.append(source_note);
+  }
+  header.push_back('\n');
+  if (std::fwrite(header.data(), 1, header.size(), f_) != header.size()) {
+    error_ = path + ": write failed: " + std::strerror(errno);
+    return StatusCode::kDataLoss;
+  }
+  std::fflush(f_);
+  return Status::Ok();
+}
+
+Status RawLogWriter::write(std::int64_t t_us, std::span<const char> bytes) {
+  if (f_ == nullptr) return StatusCode::kFailedPrecondition;
+  while (!bytes.empty()) {
+    const std::size_t n = bytes.size() < kMaxChunkBytes ? bytes.size() : kMaxChunkBytes;
+    line_.clear();
+    append_time_us(t_us, line_);
+    line_.push_back(' ');
+    escape_bytes(bytes.first(n), line_);
+    line_.push_back('\n');
+    if (std::fwrite(line_.data(), 1, line_.size(), f_) != line_.size()) {
+      error_ = path_ + ": write failed: " + std::strerror(errno);
+      return StatusCode::kDataLoss;
+    }
+    bytes_ += n;
+    bytes = bytes.subspan(n);
+  }
+  return Status::Ok();
+}
+
+Status RawLogWriter::flush() {
+  if (f_ != nullptr && std::fflush(f_) != 0) {
+    error_ = path_ + ": write failed: " + std::strerror(errno);
+    return StatusCode::kDataLoss;
+  }
+  return Status::Ok();
+}
+
+void RawLogWriter::close() {
+  if (f_ != nullptr) {
+    std::fclose(f_);
+    f_ = nullptr;
+  }
+}
+
+}  // namespace ahrs::io

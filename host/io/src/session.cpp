@@ -1,0 +1,285 @@
+// A host session: source -> pipeline -> outputs, recording, status line (see session.hpp).
+#include "ahrs/io/session.hpp"
+
+#include <time.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+namespace ahrs::io {
+namespace {
+
+std::int64_t monotonic_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
+}
+
+void add_cause(std::string& out, const char* name, std::uint64_t n) {
+  if (n == 0) return;
+  if (!out.empty()) out += ", ";
+  out += name;
+  out += ' ';
+  out += std::to_string(n);
+}
+
+}  // namespace
+
+std::unique_ptr<Session> Session::open(const SessionConfig& config, std::string& error) {
+  auto pipeline = Pipeline::create(config.pipeline, error);
+  if (!pipeline) return nullptr;
+  std::unique_ptr<FrameSource> source;
+  switch (config.input) {
+    case InputKind::kSerial:
+      source = open_serial_source(config.device, config.baud, config.wait_for_device, error);
+      break;
+    case InputKind::kCan:
+      source = open_can_source(config.device, config.pipeline.can_layout.base_id,
+                               config.wait_for_device, error);
+      break;
+    case InputKind::kLog:
+      source = open_log_source(config.device, config.log, error);
+      break;
+  }
+  if (!source) return nullptr;
+  std::unique_ptr<Session> s(new Session(config, std::move(*pipeline), std::move(source)));
+  if (!config.out_path.empty()) {
+    if (!s->writer_.open(config.out_path, config.out_format, config.line_buffered).ok()) {
+      error = s->writer_.error_text();
+      return nullptr;
+    }
+    s->outputs_.writer = &s->writer_;
+  }
+  if (!config.udp_target.empty()) {
+    if (!s->udp_.open(config.udp_target, config.udp_format).ok()) {
+      error = s->udp_.error_text();
+      return nullptr;
+    }
+    s->outputs_.udp = &s->udp_;
+  }
+  if (!config.record_path.empty()) {
+    const bool can = s->source_->kind() == SourceKind::kCan ||
+                     s->source_->kind() == SourceKind::kCandumpLog;
+    if (can) {
+      s->candump_ = std::fopen(config.record_path.c_str(), "wb");
+      if (s->candump_ == nullptr) {
+        error = config.record_path + ": cannot create: " + std::strerror(errno);
+        return nullptr;
+      }
+    } else if (!s->raw_log_.open(config.record_path, "source=" + s->source_->describe()).ok()) {
+      error = s->raw_log_.error_text();
+      return nullptr;
+    }
+  }
+  return s;
+}
+
+Session::Session(const SessionConfig& config, Pipeline pipeline,
+                 std::unique_ptr<FrameSource> source)
+    : cfg_(config), pipeline_(std::move(pipeline)), source_(std::move(source)) {
+  pipeline_.set_outputs(&outputs_);
+  pipeline_.set_log([this](std::string_view m) { log(m); });
+  start_us_ = monotonic_us();
+  last_status_us_ = start_us_;
+}
+
+Session::~Session() { finish(); }
+
+void Session::set_callback(std::function<void(const AttitudeRecord&)> cb) {
+  outputs_.callback = std::move(cb);
+}
+
+void Session::set_log(std::function<void(std::string_view)> log) { log_ = std::move(log); }
+
+void Session::log(std::string_view text) {
+  last_event_.assign(text);
+  if (log_) {
+    log_(text);
+  } else {
+    std::fprintf(stderr, "ahrs: %.*s\n", static_cast<int>(text.size()), text.data());
+  }
+}
+
+void Session::on_bytes(std::int64_t t_us, std::span<const char> bytes) {
+  if (raw_log_.is_open()) {
+    if (raw_log_.write(t_us, bytes).ok()) {
+      ++recorded_;
+      if (cfg_.input != InputKind::kLog) (void)raw_log_.flush();
+    } else {
+      ++record_errors_;
+    }
+  }
+  pipeline_.on_bytes(t_us, bytes);
+}
+
+void Session::on_can(std::int64_t t_us, const hal::CanFrame& frame, bool error_frame,
+                     std::string_view interface) {
+  if (candump_ != nullptr) {
+    candump_line_.clear();
+    format_candump_line(t_us, interface, frame, error_frame, candump_line_);
+    if (std::fwrite(candump_line_.data(), 1, candump_line_.size(), candump_) ==
+        candump_line_.size()) {
+      ++recorded_;
+    } else {
+      ++record_errors_;
+    }
+  }
+  pipeline_.on_can(t_us, frame, error_frame);
+}
+
+void Session::on_link(bool up, std::int64_t t_us, std::string_view message) {
+  if (!up) pipeline_.on_link_down(t_us);
+  log(message);
+}
+
+Status Session::step(std::uint32_t timeout_ms) {
+  const Status s = source_->poll(*this, timeout_ms);
+  if (candump_ != nullptr && cfg_.input != InputKind::kLog) std::fflush(candump_);
+  if (!s.ok() && s.code() != StatusCode::kOutOfRange) {
+    error_ = source_->error_text().empty() ? std::string("input failed: ") + s.str()
+                                           : source_->error_text();
+  }
+  return s;
+}
+
+Status Session::run(const volatile std::sig_atomic_t* stop, bool progress) {
+  const std::int64_t interval_us = static_cast<std::int64_t>(cfg_.status_interval_s * 1e6);
+  const std::int64_t end_us =
+      cfg_.duration_s > 0 ? start_us_ + static_cast<std::int64_t>(cfg_.duration_s * 1e6) : 0;
+  Status result = Status::Ok();
+  while (stop == nullptr || *stop == 0) {
+    const Status s = step(100);
+    if (s.code() == StatusCode::kOutOfRange) break;
+    if (!s.ok()) {
+      result = s;
+      break;
+    }
+    const std::int64_t now = monotonic_us();
+    if (progress && now - last_progress_us_ >= 200000) {
+      last_progress_us_ = now;
+      print_progress(false);
+    }
+    if (interval_us > 0 && now - last_status_us_ >= interval_us) {
+      const std::uint64_t n = pipeline_.stats().samples;
+      rate_hz_ = static_cast<double>(n - last_status_samples_) /
+                 (static_cast<double>(now - last_status_us_) * 1e-6);
+      last_status_samples_ = n;
+      last_status_us_ = now;
+      if (progress) std::fputs("\r\033[K", stderr);
+      std::fprintf(stderr, "%s\n", status_line().c_str());
+    }
+    if (end_us > 0 && now >= end_us) break;
+  }
+  if (progress) print_progress(true);
+  finish();
+  return result;
+}
+
+void Session::print_progress(bool final_line) {
+  const double p = source_->progress();
+  if (p < 0) return;
+  constexpr int kWidth = 30;
+  const int fill = static_cast<int>(p * kWidth + 0.5);
+  char bar[kWidth + 1];
+  for (int i = 0; i < kWidth; ++i) bar[i] = i < fill ? '#' : '.';
+  bar[kWidth] = '\0';
+  const double elapsed = static_cast<double>(monotonic_us() - start_us_) * 1e-6;
+  const double rate = elapsed > 0 ? static_cast<double>(pipeline_.stats().samples) / elapsed : 0;
+  std::fprintf(stderr, "\r\033[K[%s] %5.1f%%  %llu samples  %.0f samples/s%s", bar, p * 100.0,
+               static_cast<unsigned long long>(pipeline_.stats().samples), rate,
+               final_line ? "\n" : "");
+  std::fflush(stderr);
+}
+
+void Session::finish() {
+  if (finished_) return;
+  finished_ = true;
+  pipeline_.finish();
+  writer_.close();
+  udp_.close();
+  raw_log_.close();
+  if (candump_ != nullptr) {
+    std::fclose(candump_);
+    candump_ = nullptr;
+  }
+}
+
+std::string Session::status_line() const {
+  const auto& d = pipeline_.decoder_counters();
+  const auto& c = pipeline_.can_counters();
+  const auto& p = pipeline_.stats();
+  const auto& l = source_->link();
+  const double elapsed = static_cast<double>(monotonic_us() - start_us_) * 1e-6;
+  char head[160];
+  std::snprintf(head, sizeof head, "ahrs: %.0f s | samples %llu (paper %llu, checked %llu, can %llu)",
+                elapsed, static_cast<unsigned long long>(p.samples),
+                static_cast<unsigned long long>(d.accepted_paper),
+                static_cast<unsigned long long>(d.accepted_checked),
+                static_cast<unsigned long long>(c.sets_completed));
+  std::string causes;
+  add_cause(causes, "checksum", d.bad_checksum);
+  add_cause(causes, "fields", d.bad_field_count);
+  add_cause(causes, "hex", d.missing_hex_prefix + d.non_hex_digit);
+  add_cause(causes, "range", d.value_out_of_range);
+  add_cause(causes, "no-checksum", d.missing_checksum);
+  add_cause(causes, "no-terminator", d.missing_terminator);
+  add_cause(causes, "no-line-end", d.missing_line_end);
+  add_cause(causes, "too-long", d.too_long);
+  add_cause(causes, "truncated", d.truncated);
+  add_cause(causes, "unknown-sentence", d.unknown_sentence);
+  add_cause(causes, "bad-status", d.bad_status_field);
+  add_cause(causes, "can-incomplete", c.sets_incomplete);
+  add_cause(causes, "can-conflicting", c.sets_conflicting);
+  add_cause(causes, "can-dlc", c.bad_dlc);
+  add_cause(causes, "duplicate", p.duplicates);
+  add_cause(causes, "late", p.late);
+  const std::uint64_t rejected = d.rejected_total() + c.sets_incomplete + c.sets_conflicting +
+                                 c.bad_dlc + p.duplicates + p.late;
+  std::string s = head;
+  s += " | rejected " + std::to_string(rejected);
+  if (!causes.empty()) s += " (" + causes + ")";
+  s += " | garbage bytes " + std::to_string(d.garbage_bytes);
+  s += " | lost " + std::to_string(p.lost);
+  char rate[48];
+  std::snprintf(rate, sizeof rate, " | %.1f Hz", rate_hz_);
+  s += rate;
+  if (source_->kind() == SourceKind::kSerial || source_->kind() == SourceKind::kCan) {
+    s += l.up ? " | link up" : " | LINK DOWN";
+    if (l.disconnects > 0) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, " (%llu drop-outs, %.1f s without link)",
+                    static_cast<unsigned long long>(l.disconnects), l.outage_s);
+      s += buf;
+    }
+    if (source_->kind() == SourceKind::kCan) {
+      s += " | kernel drops " + std::to_string(l.can_kernel_drops);
+      if (p.can_error_frames > 0) s += " | CAN error frames " + std::to_string(p.can_error_frames);
+    }
+  }
+  s += " | gyro null: ";
+  s += to_string(pipeline_.null_state());
+  if (!l.last_error.empty()) s += " | last error: " + l.last_error;
+  return s;
+}
+
+std::string Session::summary() const {
+  std::string s = status_line();
+  const auto& l = source_->link();
+  const auto& p = pipeline_.stats();
+  s += "\nahrs: records " + std::to_string(p.records);
+  if (recorded_ > 0) s += ", recorded " + std::to_string(recorded_) + " chunks";
+  if (record_errors_ > 0) s += ", RECORDING ERRORS " + std::to_string(record_errors_);
+  if (outputs_.write_errors > 0) s += ", OUTPUT ERRORS " + std::to_string(outputs_.write_errors);
+  if (udp_.is_open() || udp_.sent() > 0)
+    s += ", udp sent " + std::to_string(udp_.sent()) + " (errors " + std::to_string(udp_.errors()) + ")";
+  if (l.log_malformed > 0) {
+    s += "\nahrs: " + std::to_string(l.log_malformed) + " malformed log lines skipped (first at line " +
+         std::to_string(l.log_first_bad_line) + ")";
+  }
+  if (l.log_fd_frames > 0) s += "\nahrs: " + std::to_string(l.log_fd_frames) + " CAN FD lines skipped";
+  return s;
+}
+
+}  // namespace ahrs::io

@@ -1,0 +1,121 @@
+// Prints CAN frames produced by our encoder, one JSON object per line, each with the frame in
+// candump log notation and the signal values it must decode to (named as in common/dbc/ahrs.dbc):
+//   {"log":"(0.010000) can0 100#2A009B7C98928C74","expect":{"AccelCounter":42,"AccelX":31899,...}}
+// dbc_check.py decodes the frames with canmatrix and compares.
+#include <cstdio>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "ahrs/common/can_layout.hpp"
+
+namespace {
+
+using ahrs::proto::BoardStatus;
+using ahrs::proto::CanFrame;
+
+std::string log_line(double t, const CanFrame& f) {
+  char buf[64];
+  int n = std::snprintf(buf, sizeof buf, "(%.6f) can0 %03X#", t, static_cast<unsigned>(f.id));
+  for (int i = 0; i < f.dlc; ++i) {
+    n += std::snprintf(buf + n, sizeof buf - static_cast<size_t>(n), "%02X",
+                       f.data[static_cast<size_t>(i)]);
+  }
+  return std::string(buf, static_cast<size_t>(n));
+}
+
+void emit(double t, const CanFrame& f,
+          const std::vector<std::pair<const char*, unsigned long>>& kv) {
+  std::printf("{\"log\":\"%s\",\"expect\":{", log_line(t, f).c_str());
+  for (size_t i = 0; i < kv.size(); ++i) {
+    std::printf("%s\"%s\":%lu", i ? "," : "", kv[i].first, kv[i].second);
+  }
+  std::printf("}}\n");
+}
+
+void emit_sample(double t, const ahrs::RawSample& s, std::uint16_t counter) {
+  const auto frames = ahrs::proto::pack_sample({}, s, counter);
+  const char* names[3][4] = {{"AccelCounter", "AccelX", "AccelY", "AccelZ"},
+                             {"GyroCounter", "GyroX", "GyroY", "GyroZ"},
+                             {"MagCounter", "MagX", "MagY", "MagZ"}};
+  for (size_t f = 0; f < 3; ++f) {
+    emit(t, frames[f],
+         {{names[f][0], counter},
+          {names[f][1], s.codes[3 * f]},
+          {names[f][2], s.codes[3 * f + 1]},
+          {names[f][3], s.codes[3 * f + 2]}});
+  }
+}
+
+void emit_status(double t, const BoardStatus& s) {
+  const auto frames = ahrs::proto::pack_status({}, s);
+  emit(t, frames[0], {{"UptimeS", s.uptime_s}, {"Samples", s.samples}});
+  emit(t, frames[1],
+       {{"FramesDroppedTxFull", s.frames_dropped_tx_full}, {"SpiFaults", s.spi_faults}});
+  emit(t, frames[2],
+       {{"FirmwareMinor", s.firmware_version & 0xFFu},
+        {"FirmwareMajor", s.firmware_version >> 8u},
+        {"WatchdogResets", s.watchdog_resets},
+        {"SampleRateHz", s.sample_rate_hz},
+        {"CalibrationState", static_cast<unsigned long>(s.calibration_state)},
+        {"ClockFallback", s.clock_fallback ? 1ul : 0ul}});
+}
+
+}  // namespace
+
+int main() {
+  // The worked example of can_layout.hpp.
+  ahrs::RawSample paper{{0x7C9B, 0x9298, 0x748C, 0x778F, 0x298A, 0x791B, 0x6E48, 0x7F50, 0x9101}};
+  emit_sample(0.0, paper, 0x002A);
+  // Extremes.
+  ahrs::RawSample zero{};
+  ahrs::RawSample ones{};
+  ones.codes.fill(0xFFFF);
+  emit_sample(0.001, zero, 0);
+  emit_sample(0.002, ones, 0xFFFF);
+  // Random sets, counter across the wrap.
+  std::mt19937 rng(2007);
+  std::uniform_int_distribution<unsigned> u16(0, 0xFFFF);
+  std::uint16_t counter = 0xFFF0;
+  for (int i = 0; i < 64; ++i) {
+    ahrs::RawSample s;
+    for (auto& c : s.codes) {
+      c = static_cast<std::uint16_t>(u16(rng));
+    }
+    emit_sample(0.01 * i, s, counter++);
+  }
+  // Status frames.
+  BoardStatus st;
+  st.uptime_s = 3600;
+  st.samples = 360000;
+  st.firmware_version = ahrs::proto::make_firmware_version(1, 2);
+  st.sample_rate_hz = 100;
+  st.calibration_state = ahrs::proto::CalibrationState::kValid;
+  emit_status(1.0, st);
+  BoardStatus mx;
+  mx.uptime_s = 0xFFFFFFFFu;
+  mx.samples = 0xFFFFFFFFu;
+  mx.frames_dropped_tx_full = 0xFFFFFFFFu;
+  mx.spi_faults = 0xFFFFFFFFu;
+  mx.firmware_version = 0xFFFF;
+  mx.watchdog_resets = 0xFFFF;
+  mx.sample_rate_hz = 0xFFFF;
+  mx.calibration_state = ahrs::proto::CalibrationState::kBadVersion;
+  mx.clock_fallback = true;
+  emit_status(2.0, mx);
+  std::uniform_int_distribution<std::uint32_t> u32;
+  for (int i = 0; i < 16; ++i) {
+    BoardStatus r;
+    r.uptime_s = u32(rng);
+    r.samples = u32(rng);
+    r.frames_dropped_tx_full = u32(rng);
+    r.spi_faults = u32(rng);
+    r.firmware_version = static_cast<std::uint16_t>(u16(rng));
+    r.watchdog_resets = static_cast<std::uint16_t>(u16(rng));
+    r.sample_rate_hz = static_cast<std::uint16_t>(u16(rng));
+    r.calibration_state = static_cast<ahrs::proto::CalibrationState>(u16(rng) % 4);
+    r.clock_fallback = (u16(rng) & 1) != 0;
+    emit_status(3.0 + i, r);
+  }
+  return 0;
+}

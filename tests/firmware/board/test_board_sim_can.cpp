@@ -1,0 +1,70 @@
+// ahrs-board-sim on SocketCAN (label `can`: needs vcan0; scripts/test runs it inside user-mode
+// Linux when this kernel has no CAN). The frames reassemble into consecutive sample sets, and
+// the status frames carry the counters.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <string>
+#include <thread>
+
+#include "ahrs/common/can_layout.hpp"
+#include "ahrs/hal/linux/socketcan.hpp"
+
+namespace ahrs {
+namespace {
+
+TEST(BoardSimCan, SampleSetsAndStatusOnVcan) {
+  hal::posix::SocketCan rx;
+  if (!rx.open("vcan0").ok()) GTEST_SKIP() << "no vcan0: " << rx.error_text();
+
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    std::string bin = AHRS_BOARD_SIM;
+    std::string a[] = {"--scenario", "still",      "--can", "vcan0",  "--can-base-id",
+                       "0x120",      "--duration", "2.5",   "--rate", "100"};
+    char* argv[] = {bin.data(),  a[0].data(), a[1].data(), a[2].data(), a[3].data(), a[4].data(),
+                    a[5].data(), a[6].data(), a[7].data(), a[8].data(), a[9].data(), nullptr};
+    ::execv(bin.c_str(), argv);
+    ::_exit(127);
+  }
+  const proto::CanLayout layout{0x120};
+  proto::CanReassembler re(layout);
+  proto::BoardStatus status;
+  std::size_t sets = 0, status_frames = 0;
+  int expected_counter = 0;
+  bool in_order = true;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(8);
+  while (std::chrono::steady_clock::now() < deadline) {
+    const Result<hal::CanFrame> f = rx.receive(100);
+    if (!f.ok()) {
+      int st = 0;
+      if (::waitpid(pid, &st, WNOHANG) == pid) break;
+      continue;
+    }
+    const proto::CanFrame p = hal::to_proto(*f);
+    if (proto::is_status_id(layout, p.id)) {
+      EXPECT_TRUE(proto::unpack_status(layout, p, status).ok());
+      ++status_frames;
+    } else if (auto s = re.push(p)) {
+      in_order = in_order && s->counter == expected_counter;
+      ++expected_counter;
+      ++sets;
+    }
+  }
+  int st = 0;
+  ::waitpid(pid, &st, 0);
+  EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+  EXPECT_EQ(sets, 250u);
+  EXPECT_TRUE(in_order);
+  EXPECT_EQ(re.counters().sets_incomplete, 0u);
+  EXPECT_EQ(status_frames, 2u * proto::kStatusFrameCount);
+  EXPECT_EQ(status.sample_rate_hz, 100);
+  EXPECT_EQ(status.samples, 200u);
+}
+
+}  // namespace
+}  // namespace ahrs

@@ -1,0 +1,224 @@
+// One conformance test per HAL interface, run against every backend of it that runs here
+// (DESIGN 10), plus the baud accounting of the emulated UART line.
+#include <fcntl.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <memory>
+#include <string>
+
+#include "ahrs/hal/fake/memory_flash.hpp"
+#include "ahrs/hal/fake/memory_uart.hpp"
+#include "ahrs/hal/linux/fd_writer.hpp"
+#include "ahrs/hal/linux/file_flash.hpp"
+#include "ahrs/hal/linux/monotonic_clock.hpp"
+#include "ahrs/hal/sim/sim_time.hpp"
+#include "ahrs/hal/sim/uart_line.hpp"
+
+namespace ahrs {
+namespace {
+
+std::string temp_path(const char* name) {
+  return ::testing::TempDir() + "/fw_hal_" + std::to_string(::getpid()) + "_" + name;
+}
+
+// ---- FlashPage ---------------------------------------------------------------------------
+
+void flash_conformance(hal::FlashPage& f) {
+  ASSERT_GE(f.size_bytes(), 64u);
+  ASSERT_TRUE(f.erase().ok());
+  std::array<std::byte, 8> out{};
+  ASSERT_TRUE(f.read(0, out).ok());
+  for (std::byte b : out) EXPECT_EQ(b, hal::kFlashErased);
+  const std::array<std::byte, 3> a{std::byte{0x12}, std::byte{0xF0}, std::byte{0x0F}};
+  ASSERT_TRUE(f.program(10, a).ok());
+  const std::array<std::byte, 1> clear{std::byte{0x0E}};
+  ASSERT_TRUE(f.program(10, clear).ok());  // bits only go 1 -> 0
+  std::array<std::byte, 3> back{};
+  ASSERT_TRUE(f.read(10, back).ok());
+  EXPECT_EQ(back[0], std::byte{0x02});
+  EXPECT_EQ(back[1], std::byte{0xF0});
+  EXPECT_EQ(f.read(f.size_bytes() - 2, back), Status(StatusCode::kOutOfRange));
+  EXPECT_EQ(f.program(f.size_bytes(), a), Status(StatusCode::kOutOfRange));
+  ASSERT_TRUE(f.erase().ok());
+  ASSERT_TRUE(f.read(10, back).ok());
+  EXPECT_EQ(back[0], hal::kFlashErased);
+}
+
+TEST(FlashConformance, MemoryFlash) {
+  hal::fake::MemoryFlash f(256);
+  flash_conformance(f);
+}
+
+TEST(FlashConformance, FileFlashInRam) {
+  hal::posix::FileFlash f(1024);
+  flash_conformance(f);
+}
+
+TEST(FlashConformance, FileFlashPersists) {
+  const std::string path = temp_path("flash.bin");
+  std::remove(path.c_str());
+  {
+    hal::posix::FileFlash f(512);
+    ASSERT_TRUE(f.open(path).ok()) << f.error_text();
+    flash_conformance(f);
+    const std::array<std::byte, 2> x{std::byte{0xAB}, std::byte{0xCD}};
+    ASSERT_TRUE(f.program(100, x).ok());
+  }
+  hal::posix::FileFlash again(512);
+  ASSERT_TRUE(again.open(path).ok());
+  std::array<std::byte, 2> y{};
+  ASSERT_TRUE(again.read(100, y).ok());
+  EXPECT_EQ(y[0], std::byte{0xAB});
+  EXPECT_EQ(y[1], std::byte{0xCD});
+  hal::posix::FileFlash wrong(256);
+  EXPECT_EQ(wrong.open(path), Status(StatusCode::kInvalidArgument));
+  EXPECT_NE(wrong.error_text().find("page size"), std::string::npos);
+  std::remove(path.c_str());
+}
+
+// ---- ByteWriter --------------------------------------------------------------------------
+
+// write_space() is honest: a write of that many bytes is taken whole.
+void writer_conformance(hal::ByteWriter& w) {
+  std::array<std::byte, 83> frame{};
+  frame.fill(std::byte{'x'});
+  EXPECT_EQ(*w.write(std::span<const std::byte>{}), 0u);
+  for (int i = 0; i < 20; ++i) {
+    const std::size_t space = w.write_space();
+    if (space < frame.size()) break;
+    const Result<std::size_t> n = w.write(frame);
+    ASSERT_TRUE(n.ok());
+    EXPECT_EQ(*n, frame.size());
+  }
+}
+
+TEST(WriterConformance, MemoryUart) {
+  hal::fake::MemoryUart u(500);
+  writer_conformance(u);
+  EXPECT_EQ(u.queued(), 6u * 83);
+}
+
+TEST(WriterConformance, FdWriterFile) {
+  const std::string path = temp_path("out.txt");
+  hal::posix::FdWriter w;
+  ASSERT_TRUE(w.open_file(path).ok());
+  writer_conformance(w);
+  std::remove(path.c_str());
+  hal::posix::FdWriter bad;
+  EXPECT_EQ(bad.open_file("/nonexistent-dir/x"), Status(StatusCode::kNotFound));
+}
+
+TEST(WriterConformance, UartLineOverMemoryUart) {
+  hal::fake::MemoryUart sink(1 << 20);
+  hal::sim::SimClock clock;
+  hal::sim::UartLine line(sink, clock, 115200, 512);
+  writer_conformance(line);
+  EXPECT_EQ(line.fifo_level(), 6u * 83);  // 512-byte FIFO: six frames, nothing torn
+}
+
+TEST(FdWriter, ClosedPipeIsUnavailable) {
+  int p[2];
+  ASSERT_EQ(::pipe2(p, O_CLOEXEC), 0);
+  ::signal(SIGPIPE, SIG_IGN);
+  hal::posix::FdWriter w(p[1], /*blocking=*/false, /*owned=*/true);
+  ::close(p[0]);
+  const std::array<std::byte, 4> b{};
+  EXPECT_EQ(w.write(b).status(), Status(StatusCode::kUnavailable));
+}
+
+TEST(FdWriter, NonBlockingFullPipeTakesWhatFits) {
+  int p[2];
+  ASSERT_EQ(::pipe2(p, O_CLOEXEC), 0);
+  hal::posix::FdWriter w(p[1], /*blocking=*/false, /*owned=*/true);
+  std::array<std::byte, 4096> b{};
+  std::size_t total = 0;
+  for (int i = 0; i < 64; ++i) {
+    const Result<std::size_t> n = w.write(b);
+    ASSERT_TRUE(n.ok());
+    total += *n;
+    if (*n < b.size()) break;
+  }
+  EXPECT_LT(total, 64u * 4096);  // the pipe filled; the writer did not block
+  ::close(p[0]);
+}
+
+// ---- UartLine timing ---------------------------------------------------------------------
+
+TEST(UartLine, DrainsAtBaudOverTen) {
+  hal::fake::MemoryUart sink(1 << 20);
+  hal::sim::SimClock clock;
+  hal::sim::UartLine line(sink, clock, 115200, 512);
+  std::array<std::byte, 83> frame{};
+  std::size_t frames = 0, dropped = 0;
+  for (std::uint64_t t = 1000; t <= 10'000'000; t += 1000) {  // 1 kHz for 10 s
+    clock.set_us(t);
+    ASSERT_TRUE(line.service().ok());
+    if (line.write_space() >= frame.size()) {
+      ASSERT_EQ(*line.write(frame), frame.size());
+      ++frames;
+    } else {
+      ++dropped;
+    }
+  }
+  // 11520 bytes/s for 10 s, plus the FIFO that was still full at the end.
+  EXPECT_NEAR(static_cast<double>(line.bytes_sent()), 115200.0, 83.0);
+  EXPECT_NEAR(static_cast<double>(frames), 115200.0 / 83 + 512 / 83, 2.0);
+  EXPECT_EQ(frames + dropped, 10000u);
+  EXPECT_EQ(line.bytes_lost(), 0u);
+}
+
+TEST(UartLine, SinkGoneIsReported) {
+  hal::fake::MemoryUart sink(1 << 10);
+  hal::sim::SimClock clock;
+  hal::sim::UartLine line(sink, clock, 0, 512);
+  sink.set_unavailable(true);
+  const std::array<std::byte, 10> b{};
+  EXPECT_EQ(line.write(b).status(), Status(StatusCode::kUnavailable));
+  EXPECT_TRUE(line.sink_gone());
+  EXPECT_EQ(line.write_space(), 0u);
+}
+
+TEST(UartLine, FullSinkLosesBytesOnTheWireAndCountsThem) {
+  hal::fake::MemoryUart sink(100);
+  hal::sim::SimClock clock;
+  hal::sim::UartLine line(sink, clock, 115200, 512);
+  const std::array<std::byte, 300> b{};
+  ASSERT_EQ(*line.write(b), 300u);
+  clock.set_us(1'000'000);
+  ASSERT_TRUE(line.service().ok());
+  EXPECT_EQ(line.bytes_sent(), 100u);
+  EXPECT_EQ(line.bytes_lost(), 200u);
+}
+
+// ---- Clock -------------------------------------------------------------------------------
+
+TEST(ClockConformance, MonotonicClockAdvancesAndSleepsUntilDeadline) {
+  hal::posix::MonotonicClock c;
+  const std::uint64_t t0 = c.now_us();
+  EXPECT_TRUE(c.sleep_until_us(t0 + 20'000));
+  const std::uint64_t t1 = c.now_us();
+  EXPECT_GE(t1 - t0, 20'000u);
+  EXPECT_EQ(c.source(), hal::ClockSource::kHost);
+  EXPECT_TRUE(c.sleep_until_us(t0));  // in the past: returns at once
+}
+
+TEST(WatchdogConformance, SoftWatchdogCountsExpiries) {
+  hal::sim::SimClock clock;
+  hal::sim::SoftWatchdog w(clock);
+  ASSERT_TRUE(w.start(100).ok());
+  clock.set_us(90'000);
+  w.kick();
+  clock.set_us(180'000);
+  EXPECT_FALSE(w.check());
+  clock.set_us(300'000);
+  EXPECT_TRUE(w.check());
+  EXPECT_EQ(w.expiries(), 1u);
+  EXPECT_EQ(w.start(0), Status(StatusCode::kInvalidArgument));
+}
+
+}  // namespace
+}  // namespace ahrs

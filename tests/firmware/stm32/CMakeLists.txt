@@ -1,0 +1,48 @@
+# Tests of the cross-built STM32F405 image, run from the host build:
+#   stm32_heap_forbidden  links probes with the firmware's flags, start-up code and linker script:
+#                         malloc / operator new must fail on ahrs_heap_is_forbidden, no-heap links
+#   stm32_image           the real image: exists with .bin/.hex/.map/size report, vector table,
+#                         no heap symbols, flash <= 32 KiB and RAM <= 8 KiB
+#   stm32_qemu_boot       boots the real image in QEMU (netduinoplus2) for a few seconds: status
+#                         sentences with clock_fallback=1 and spi_faults counting, no hang, no reset
+#   stm32_qemu_fault      boots ahrs-fw-faulttest (the same sources with AHRS_FW_TEST_FAULT_AFTER_MS):
+#                         it hits an undefined instruction, the fault handler records it and
+#                         resets, the second boot reports exactly that fault and runs on
+# The image comes from the fw-release preset (scripts/test builds it first). A missing image, cross
+# compiler or QEMU FAILS these tests with a message saying what to build or install.
+set(AHRS_FIRMWARE_IMAGE
+    ${PROJECT_SOURCE_DIR}/build/fw-release/firmware/board/stm32f405/ahrs-fw.elf
+    CACHE FILEPATH "The cross-built firmware image the stm32_* tests check")
+get_filename_component(_fw_dir ${AHRS_FIRMWARE_IMAGE} DIRECTORY)
+set(AHRS_FIRMWARE_FAULT_IMAGE ${_fw_dir}/ahrs-fw-faulttest.elf
+    CACHE FILEPATH "The fault-injection image (built next to the real one)")
+find_program(AHRS_ARM_GXX arm-none-eabi-g++)
+find_program(AHRS_ARM_NM arm-none-eabi-nm)
+find_program(AHRS_ARM_SIZE arm-none-eabi-size)
+find_program(AHRS_ARM_OBJDUMP arm-none-eabi-objdump)
+find_program(AHRS_QEMU_SYSTEM_ARM qemu-system-arm)
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+add_test(NAME stm32_heap_forbidden
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DCXX=${AHRS_ARM_GXX}
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/heap_probe
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/heap_forbidden.cmake)
+set_tests_properties(stm32_heap_forbidden PROPERTIES LABELS "unit;firmware" TIMEOUT 120)
+
+add_test(NAME stm32_image
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_image.py
+                 --image ${AHRS_FIRMWARE_IMAGE} --nm ${AHRS_ARM_NM} --size ${AHRS_ARM_SIZE}
+                 --max-flash 32768 --max-ram 8192)
+set_tests_properties(stm32_image PROPERTIES LABELS "unit;firmware" TIMEOUT 60)
+
+add_test(NAME stm32_qemu_boot
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_boot.py
+                 --qemu ${AHRS_QEMU_SYSTEM_ARM} --image ${AHRS_FIRMWARE_IMAGE} --seconds 5
+                 --min-status 4)
+set_tests_properties(stm32_qemu_boot PROPERTIES LABELS "qemu;firmware" TIMEOUT 60)
+
+add_test(NAME stm32_qemu_fault
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_boot.py
+                 --qemu ${AHRS_QEMU_SYSTEM_ARM} --image ${AHRS_FIRMWARE_FAULT_IMAGE} --seconds 7
+                 --min-status 3 --fault-objdump ${AHRS_ARM_OBJDUMP})
+set_tests_properties(stm32_qemu_fault PROPERTIES LABELS "qemu;firmware" TIMEOUT 60)

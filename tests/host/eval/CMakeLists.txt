@@ -1,0 +1,12 @@
+# IMU CSV files, BROAD's metric, the filter runner, `ahrs estimate` as a process, BROAD replay.
+ahrs_add_gtest(eval_imu_csv_test SOURCES imu_csv_test.cpp LIBS ahrs_io)
+if(NOT TARGET ahrs_eval)
+  return()
+endif()
+ahrs_add_gtest(eval_metric_test SOURCES broad_metric_test.cpp runner_test.cpp LIBS ahrs_eval)
+ahrs_add_gtest(eval_broad_replay_test SOURCES broad_replay_test.cpp LIBS ahrs_eval)
+if(TARGET ahrs)
+  ahrs_add_gtest(eval_estimate_cli_test SOURCES estimate_cli_test.cpp LIBS ahrs_io)
+  target_compile_definitions(eval_estimate_cli_test PRIVATE AHRS_BIN="$<TARGET_FILE:ahrs>")
+  add_dependencies(eval_estimate_cli_test ahrs)
+endif()

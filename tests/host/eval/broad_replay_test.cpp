@@ -1,0 +1,153 @@
+// Replay change indication: a filter over one BROAD trial, compared with its committed output
+// (tests/data/broad_01_<filter>_every50.csv: every 50th output row, sensor-to-ENU, of
+// 01_undisturbed_slow_rotation_A). A difference means the filter's behaviour changed; when the
+// change is intended, regenerate the files and commit them:
+//
+//   AHRS_UPDATE_REPLAY=1 build/<dir>/tests/host/eval/eval_broad_replay_test
+//
+// The test also checks BROAD's metric over the whole trial against the committed figure.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "ahrs/eval/broad.hpp"
+#include "ahrs/eval/runner.hpp"
+#include "ahrs/io/imu_csv.hpp"
+
+namespace ahrs::eval {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kTrial = "01_undisturbed_slow_rotation_A";
+constexpr std::size_t kEvery = 50;
+/// Quaternion agreement (angle between committed and recomputed attitude) and bias agreement.
+/// Far below any real change of a filter, above last-bit differences between build types.
+constexpr double kAngleTolDeg = 0.01;
+constexpr double kBiasTolRadps = 1e-5;
+constexpr double kRmseTolDeg = 0.005;
+
+const std::string kRegenerate =
+    "If the change of the filter is intended, regenerate the committed files with\n"
+    "  AHRS_UPDATE_REPLAY=1 <build dir>/tests/host/eval/eval_broad_replay_test\n"
+    "and commit tests/data/broad_01_*_every50.csv (see docs/evaluation.md).";
+
+struct ReplayRow {
+  double t = 0, qw = 0, qx = 0, qy = 0, qz = 0, bx = 0, by = 0, bz = 0;
+};
+
+fs::path trial_path() {
+  return fs::path(AHRS_SOURCE_DIR) / ".." / "shared" / "data" / "broad" / (std::string(kTrial) + ".csv.gz");
+}
+fs::path committed_path(std::string_view filter) {
+  return fs::path(AHRS_SOURCE_DIR) / "tests" / "data" /
+         ("broad_01_" + std::string(filter) + "_every50.csv");
+}
+
+class BroadReplay : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(BroadReplay, MatchesCommittedOutput) {
+  const std::string filter = GetParam();
+  if (!fs::exists(trial_path())) {
+    GTEST_SKIP() << "BROAD data not present at " << trial_path();
+  }
+  BroadTrial trial;
+  std::string error;
+  ASSERT_TRUE(load_broad_trial(trial_path().string(), trial, error).ok()) << error;
+
+  // Recompute: the filter over the whole trial, ENU, keep every kEvery-th row.
+  std::optional<est::AnyFilter> f = est::AnyFilter::make(filter);
+  ASSERT_TRUE(f.has_value());
+  FilterRunner runner(std::move(*f), NavFrame::kEnu);
+  std::vector<ReplayRow> now;
+  for (std::size_t i = 0; i < trial.data.rows.size(); ++i) {
+    const AttitudeRow& a = runner.step(trial.data.rows[i]);
+    if (i % kEvery != 0) continue;
+    now.push_back({a.t_s, a.q.w(), a.q.x(), a.q.y(), a.q.z(), a.gyro_bias_radps.x(),
+                   a.gyro_bias_radps.y(), a.gyro_bias_radps.z()});
+  }
+  TrialScore score;
+  ASSERT_TRUE(score_trial(trial, filter, est::FilterConfig{}, score).ok());
+
+  const fs::path committed = committed_path(filter);
+  if (const char* update = std::getenv("AHRS_UPDATE_REPLAY"); update != nullptr && *update == '1') {
+    std::FILE* out = std::fopen(committed.string().c_str(), "w");
+    ASSERT_NE(out, nullptr) << committed;
+    std::fprintf(out, "# %s over BROAD %s (every %zu-th output row, sensor-to-ENU); "
+                      "rmse_deg total/heading/inclination = %.6f %.6f %.6f\n",
+                 filter.c_str(), kTrial, kEvery, score.rmse.total, score.rmse.heading,
+                 score.rmse.inclination);
+    std::fprintf(out, "t,qw,qx,qy,qz,gyro_bias_x,gyro_bias_y,gyro_bias_z\n");
+    for (const ReplayRow& r : now) {
+      std::fprintf(out, "%.9g,%.12g,%.12g,%.12g,%.12g,%.9g,%.9g,%.9g\n", r.t, r.qw, r.qx, r.qy,
+                   r.qz, r.bx, r.by, r.bz);
+    }
+    ASSERT_EQ(std::fclose(out), 0);
+    GTEST_SKIP() << "regenerated " << committed << " (" << now.size() << " rows)";
+  }
+
+  std::ifstream in(committed);
+  ASSERT_TRUE(in.good()) << committed << " is missing.\n" << kRegenerate;
+  std::string comment, header;
+  std::getline(in, comment);
+  std::getline(in, header);
+  ASSERT_EQ(header, "t,qw,qx,qy,qz,gyro_bias_x,gyro_bias_y,gyro_bias_z") << kRegenerate;
+  double rmse[3] = {0, 0, 0};
+  ASSERT_EQ(std::sscanf(comment.c_str() + comment.find("= ") + 2, "%lf %lf %lf", &rmse[0],
+                        &rmse[1], &rmse[2]),
+            3)
+      << comment;
+  std::vector<ReplayRow> then;
+  for (std::string line; std::getline(in, line);) {
+    ReplayRow r;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &r.t, &r.qw, &r.qx,
+                          &r.qy, &r.qz, &r.bx, &r.by, &r.bz),
+              8)
+        << line;
+    then.push_back(r);
+  }
+  ASSERT_EQ(then.size(), now.size()) << kRegenerate;
+
+  double worst_deg = 0.0, worst_bias = 0.0;
+  std::size_t worst_at = 0;
+  for (std::size_t i = 0; i < now.size(); ++i) {
+    ASSERT_NEAR(now[i].t, then[i].t, 1e-6) << "row " << i;
+    const bool nan_now = std::isnan(now[i].qw), nan_then = std::isnan(then[i].qw);
+    ASSERT_EQ(nan_now, nan_then) << "row " << i << "\n" << kRegenerate;
+    if (nan_now) continue;
+    const double dot = std::abs(now[i].qw * then[i].qw + now[i].qx * then[i].qx +
+                                now[i].qy * then[i].qy + now[i].qz * then[i].qz);
+    const double angle_deg = 2.0 * std::acos(std::min(1.0, dot)) * 180.0 / std::numbers::pi;
+    const double bias = std::max({std::abs(now[i].bx - then[i].bx), std::abs(now[i].by - then[i].by),
+                                  std::abs(now[i].bz - then[i].bz)});
+    if (angle_deg > worst_deg) {
+      worst_deg = angle_deg;
+      worst_at = i;
+    }
+    worst_bias = std::max(worst_bias, bias);
+  }
+  EXPECT_LE(worst_deg, kAngleTolDeg) << filter << ": attitude differs from the committed replay by "
+                                     << worst_deg << " deg at t = " << now[worst_at].t << " s\n"
+                                     << kRegenerate;
+  EXPECT_LE(worst_bias, kBiasTolRadps) << filter << ": gyro bias differs by " << worst_bias
+                                       << " rad/s\n" << kRegenerate;
+  EXPECT_NEAR(score.rmse.total, rmse[0], kRmseTolDeg) << kRegenerate;
+  EXPECT_NEAR(score.rmse.heading, rmse[1], kRmseTolDeg) << kRegenerate;
+  EXPECT_NEAR(score.rmse.inclination, rmse[2], kRmseTolDeg) << kRegenerate;
+  // And the replay is a real one: the trial's valid rows were scored.
+  EXPECT_GT(score.valid_rows, 10000u);
+  EXPECT_EQ(score.missing_est, 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Filters, BroadReplay, ::testing::Values("mekf", "paper"));
+
+}  // namespace
+}  // namespace ahrs::eval

@@ -1,0 +1,59 @@
+# End-to-end tests: real processes (ahrs-board-sim, ahrs, can-utils, python-can) over real
+# interfaces (ptys, SocketCAN vcan0).
+#
+# Labels:
+#   integration  pty and file based; run directly
+#   can          need a real vcan0; NOT run directly by scripts/test (this kernel and CI's have no
+#                CAN) but inside user-mode Linux by the test can_tests_on_vcan below, or directly
+#                where the kernel has vcan. A plain `ctest` on a kernel without CAN skips them.
+#   uml          can_tests_on_vcan itself
+#
+# The runner: tests/integration/uml/run-in-uml (see docs/operations.md).
+
+set(AHRS_PYTHON /usr/bin/python3 CACHE FILEPATH
+    "Debian's python3 (sees python3-can, python3-canmatrix, python3-numpy)")
+set(AHRS_UML_RUNNER ${CMAKE_CURRENT_SOURCE_DIR}/uml/run-in-uml)
+# Bounds of the CAN run: the whole user-mode Linux run, and each CAN test inside it.
+set(AHRS_CAN_RUN_TIMEOUT 1500 CACHE STRING "Seconds for the whole CAN test run (boot included)")
+set(AHRS_CAN_TEST_TIMEOUT 300 CACHE STRING "Seconds for each CAN test inside the run")
+
+# ahrs_add_script_test(NAME COMMAND cmd args... [LABELS l...] [TIMEOUT s])
+# A script test; exit code 77 means skipped (with the reason on stderr).
+function(ahrs_add_script_test name)
+  cmake_parse_arguments(S "" "TIMEOUT" "COMMAND;LABELS" ${ARGN})
+  if(NOT S_TIMEOUT)
+    set(S_TIMEOUT 120)
+  endif()
+  if(NOT S_LABELS)
+    set(S_LABELS integration)
+  endif()
+  add_test(NAME ${name} COMMAND ${S_COMMAND})
+  set_tests_properties(${name} PROPERTIES LABELS "${S_LABELS}" TIMEOUT ${S_TIMEOUT}
+                                          SKIP_RETURN_CODE 77)
+endfunction()
+
+# --- CAN on a real vcan0 ------------------------------------------------------------------------
+ahrs_add_script_test(can_utils_on_vcan
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/can_utils_vcan_test.sh LABELS can TIMEOUT 60)
+
+ahrs_add_gtest(socketcan_vcan_test SOURCES socketcan_vcan_test.cpp LABELS can TIMEOUT 60)
+
+# Runs every `can` test of this build tree on a real vcan0: directly where this kernel has vcan,
+# else inside user-mode Linux. A failure inside fails this test, and its output shows here.
+# The inner ctest reads the whole tree through a CTestTestfile of its own directory, so that its
+# Testing/ logs do not clobber those of the outer ctest that runs at the same time.
+set(_can_run_dir ${CMAKE_CURRENT_BINARY_DIR}/can-run)
+file(WRITE ${_can_run_dir}/CTestTestfile.cmake
+     "# All tests of the build tree, for the inner ctest of can_tests_on_vcan.\n"
+     "subdirs(\"${CMAKE_BINARY_DIR}\")\n")
+add_test(NAME can_tests_on_vcan
+  COMMAND ${AHRS_UML_RUNNER} --timeout ${AHRS_CAN_RUN_TIMEOUT} --
+          ${CMAKE_CTEST_COMMAND} --test-dir ${_can_run_dir} -L "^can$" --output-on-failure
+          --no-tests=error --timeout ${AHRS_CAN_TEST_TIMEOUT})
+math(EXPR _can_outer_timeout "${AHRS_CAN_RUN_TIMEOUT} + 60")
+set_tests_properties(can_tests_on_vcan PROPERTIES LABELS uml TIMEOUT ${_can_outer_timeout})
+
+# Our CAN decoder (common/) over a candump log, as JSON lines: compared in the end-to-end tests
+# with an independent decoder (python-can + canmatrix reading common/dbc/ahrs.dbc).
+add_executable(can_decode_log can_decode_log.cpp)
+target_link_libraries(can_decode_log PRIVATE ahrs_common ahrs_warnings)

@@ -1,0 +1,18 @@
+# Compiler and linker flags of the STM32F405 image, in one place: the cross toolchain file
+# (arm-none-eabi.cmake), firmware_executable() (firmware.cmake) and the link tests in
+# tests/firmware/stm32 all read them from here, so the tests check exactly what the image uses.
+# Plain set() only: this file is also include()d by `cmake -P` scripts.
+
+# Cortex-M4F with the single-precision FPU, hard-float calling convention.
+set(AHRS_FW_MCU_FLAGS -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16)
+
+# C++ for the target: no exceptions, no RTTI, no thread-safe statics (single core, no RTOS),
+# static destructors never registered; one section per function/object for --gc-sections.
+set(AHRS_FW_CXX_FLAGS -ffunction-sections -fdata-sections -fno-exceptions -fno-rtti
+                      -fno-threadsafe-statics -fno-use-cxa-atexit -fno-unwind-tables
+                      -fno-asynchronous-unwind-tables)
+
+# Link: our own start-up code (no crt0), newlib-nano, libnosys for the few syscalls newlib wants
+# (our syscalls.cpp overrides _sbrk to forbid the heap), unused sections dropped.
+set(AHRS_FW_LINK_FLAGS -nostartfiles -specs=nano.specs -specs=nosys.specs -Wl,--gc-sections
+                       -Wl,--no-warn-rwx-segments)
