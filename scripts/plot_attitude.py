@@ -83,7 +83,8 @@ def decimate(arrays, max_points):
 
 
 def break_wraps(y):
-    """NaN between samples that jump by more than 180 deg, so wrapped yaw draws no vertical line."""
+    """NaN between samples that jump by more than 180 deg, so a wrapped angle draws no vertical
+    line across the plot."""
     y = y.copy()
     jump = np.abs(np.diff(y)) > 180.0
     y[1:][jump] = np.nan
@@ -120,15 +121,13 @@ def main():
     for k, ax in enumerate(axes):
         if truth is not None:
             t, y = decimate([truth[0], truth[1 + k]], args.max_points)
-            ax.plot(t, break_wraps(y) if k == 2 else y, color="black", lw=1.6, alpha=0.55,
-                    label="truth")
+            ax.plot(t, break_wraps(y), color="0.55", lw=3.0, label="truth")
         for i, (label, t, *ang) in enumerate(series):
             t, y = decimate([t, ang[k]], args.max_points)
-            ax.plot(t, break_wraps(y) if k == 2 else y, color=colours[i % len(colours)], lw=0.9,
-                    label=label)
+            ax.plot(t, break_wraps(y), color=colours[i % len(colours)], lw=0.9, label=label)
         ax.set_ylabel(f"{names[k]} / deg")
         ax.grid(True, alpha=0.3)
-        if k == 2:
+        if k != 1:  # roll and yaw live in (-180, 180]
             ax.set_ylim(-185, 185)
             ax.set_yticks([-180, -90, 0, 90, 180])
     axes[0].legend(loc="upper right", fontsize="small", ncol=len(series) + 1)

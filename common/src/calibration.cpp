@@ -27,7 +27,8 @@ static_assert(params_are(compute_gyro_channel(666'667), 1098065670, 34));
 constexpr std::uint32_t sparse_digest(const ChannelParams& p) {
   std::uint32_t crc = 0;
   for (std::uint32_t code = 0; code <= 0xFFFF; code += 257) {
-    const auto v = static_cast<std::uint32_t>(apply_channel(p, static_cast<std::uint16_t>(code)).value);
+    const auto v =
+        static_cast<std::uint32_t>(apply_channel(p, static_cast<std::uint16_t>(code)).value);
     const std::uint8_t le[4] = {static_cast<std::uint8_t>(v), static_cast<std::uint8_t>(v >> 8),
                                 static_cast<std::uint8_t>(v >> 16),
                                 static_cast<std::uint8_t>(v >> 24)};
@@ -101,13 +102,28 @@ void GyroNullEstimator::reset() {
   first_ = {};
   min_ = {};
   max_ = {};
+  other_min_ = {};
+  other_max_ = {};
   sum_ = {};
   sumsq_ = {};
 }
 
 GyroNullEstimator::State GyroNullEstimator::add(const RawSample& raw) {
+  if (state_ != State::kCollecting) return state_;
+  if (config_.max_accel_mag_peak_to_peak_codes > 0) {
+    constexpr std::array<std::size_t, 6> kOther = {0, 1, 2, 6, 7, 8};
+    for (std::size_t i = 0; i < kOther.size(); ++i) {
+      const std::uint16_t c = raw.codes[kOther[i]];
+      if (count_ == 0 || c < other_min_[i]) other_min_[i] = c;
+      if (count_ == 0 || c > other_max_[i]) other_max_[i] = c;
+      if (other_max_[i] - other_min_[i] > config_.max_accel_mag_peak_to_peak_codes) {
+        state_ = State::kNotStill;
+        return state_;
+      }
+    }
+  }
   return add_gyro(std::array<std::uint16_t, 3>{raw[Channel::kGyroX], raw[Channel::kGyroY],
-                                          raw[Channel::kGyroZ]});
+                                               raw[Channel::kGyroZ]});
 }
 
 GyroNullEstimator::State GyroNullEstimator::add_gyro(const std::array<std::uint16_t, 3>& codes) {

@@ -28,6 +28,24 @@ constexpr std::uint8_t kFlagClockFallback = 0x01;
 constexpr std::size_t kCounterOffset = 0;
 constexpr std::size_t kFirstCodeOffset = 2;
 
+// The byte layouts of can_layout.hpp, checked at compile time.
+static_assert(kCounterOffset + sizeof(std::uint16_t) == kFirstCodeOffset);
+static_assert(kFirstCodeOffset + kCodesPerFrame * sizeof(std::uint16_t) == 8,
+              "sample frame: counter + three codes fill the 8 data bytes");
+static_assert(2 * sizeof(std::uint32_t) == 8, "status 0 and 1: two u32 each");
+static_assert(3 * sizeof(std::uint16_t) + 2 * sizeof(std::uint8_t) == 8,
+              "status 2: version, watchdog resets, rate (u16) + calibration state, flags (u8)");
+static_assert(sizeof(CalibrationState) == 1 && kCalibrationStateCount <= 256);
+static_assert(std::tuple_size_v<decltype(CanFrame::data)> == 8, "classic CAN: 8 data bytes");
+// get16/put16 are little-endian and inverse to each other.
+static_assert([] {
+  std::array<std::uint8_t, 8> d{};
+  put16(d, 2, 0x1234);
+  put32(d, 4, 0xA1B2C3D4u);
+  return d[2] == 0x34 && d[3] == 0x12 && get16(d, 2) == 0x1234 && d[4] == 0xD4 &&
+         get32(d, 4) == 0xA1B2C3D4u;
+}());
+
 }  // namespace
 
 std::array<CanFrame, kSampleFrameCount> pack_sample(const CanLayout& layout,

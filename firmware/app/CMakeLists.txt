@@ -5,5 +5,10 @@ add_library(ahrs_fw_app STATIC ${_fw_app_sources})
 target_include_directories(ahrs_fw_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ahrs_fw_app PUBLIC ahrs_fw_drivers ahrs_hal ahrs_common PRIVATE ahrs_warnings)
 if(NOT AHRS_TARGET_FIRMWARE)
-  target_compile_options(ahrs_fw_app PRIVATE -fno-exceptions -fno-rtti)
+  # Prove on the host that this code needs no exceptions; RTTI stays on in sanitized builds, whose
+  # UBSan vptr check needs the typeinfo of classes with virtual functions.
+  if(NOT AHRS_SANITIZE)
+    target_compile_options(ahrs_fw_app PRIVATE -fno-rtti)
+  endif()
+  target_compile_options(ahrs_fw_app PRIVATE -fno-exceptions)
 endif()

@@ -4,5 +4,10 @@ add_library(ahrs_fw_drivers STATIC src/ads8344.cpp)
 target_include_directories(ahrs_fw_drivers PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ahrs_fw_drivers PUBLIC ahrs_hal ahrs_common PRIVATE ahrs_warnings)
 if(NOT AHRS_TARGET_FIRMWARE)
-  target_compile_options(ahrs_fw_drivers PRIVATE -fno-exceptions -fno-rtti)
+  # Prove on the host that this code needs no exceptions; RTTI stays on in sanitized builds, whose
+  # UBSan vptr check needs the typeinfo of classes with virtual functions.
+  if(NOT AHRS_SANITIZE)
+    target_compile_options(ahrs_fw_drivers PRIVATE -fno-rtti)
+  endif()
+  target_compile_options(ahrs_fw_drivers PRIVATE -fno-exceptions)
 endif()

@@ -39,8 +39,8 @@ struct InputOptions {
 };
 
 void add_input_options(CLI::App* cmd, InputOptions& o) {
-  auto* codes = cmd->add_option("--codes", o.codes,
-                                "CSV of raw codes (header a_x..m_z or c0..c8; docs/calibration.md)");
+  auto* codes = cmd->add_option(
+      "--codes", o.codes, "CSV of raw codes (header a_x..m_z or c0..c8; docs/calibration.md)");
   auto* gpadc = cmd->add_option("--gpadc", o.gpadc,
                                 "raw capture of the board's $GPADC stream (paper or checked form)");
   codes->excludes(gpadc);
@@ -199,10 +199,11 @@ void run_gyro(const GyroOptions& o) {
     ++used;
   }
   const auto st = est.stats();
-  std::printf("gyro null: %u samples, peak-to-peak %u %u %u codes, variance %.2f %.2f %.2f codes^2\n",
-              st.count, st.max_code[0] - st.min_code[0], st.max_code[1] - st.min_code[1],
-              st.max_code[2] - st.min_code[2], st.variance_q8[0] / 256.0,
-              st.variance_q8[1] / 256.0, st.variance_q8[2] / 256.0);
+  std::printf(
+      "gyro null: %u samples, peak-to-peak %u %u %u codes, variance %.2f %.2f %.2f codes^2\n",
+      st.count, st.max_code[0] - st.min_code[0], st.max_code[1] - st.min_code[1],
+      st.max_code[2] - st.min_code[2], st.variance_q8[0] / 256.0, st.variance_q8[1] / 256.0,
+      st.variance_q8[2] / 256.0);
   auto null = est.null_q15();
   if (!null) {
     if (est.state() == cal::GyroNullEstimator::State::kCollecting) {
@@ -212,7 +213,8 @@ void run_gyro(const GyroOptions& o) {
     fail(1, std::string("the start-up is not usable: ") + to_string(est.state()) +
                 " (keep the board still; check --max-p2p / --max-variance)");
   }
-  f.gyro_null_codes = cal::Vector3{(*null)[0] / 32768.0, (*null)[1] / 32768.0, (*null)[2] / 32768.0};
+  f.gyro_null_codes =
+      cal::Vector3{(*null)[0] / 32768.0, (*null)[1] / 32768.0, (*null)[2] / 32768.0};
   std::printf("gyro null = [%.5f, %.5f, %.5f] codes\n", (*f.gyro_null_codes)[0],
               (*f.gyro_null_codes)[1], (*f.gyro_null_codes)[2]);
   save(o.in, f);
@@ -229,13 +231,13 @@ void run_show(const std::string& path) {
               path.c_str());
   for (std::size_t i = 0; i < kChannelCount; ++i) {
     const auto& p = c.channel[i];
-    std::printf("  %-8s null %11d (%10.4f codes)  mant %10d shift %2u  = %.9e %s/code\n",
-                kNames[i], p.null_q15, p.null_codes(), p.scale_mant, p.scale_shift,
-                p.scale_per_code(), kUnits[i / 3]);
+    std::printf("  %-8s null %11d (%10.4f codes)  mant %10d shift %2u  = %.9e %s/code\n", kNames[i],
+                p.null_q15, p.null_codes(), p.scale_mant, p.scale_shift, p.scale_per_code(),
+                kUnits[i / 3]);
   }
   std::printf("  gyro null: %s\n", c.gyro_null_valid ? "from the file" : "measured at start-up");
-  std::printf("  accel correction: %s, mag correction: %s\n",
-              h->accel_correction() ? "yes" : "no", h->mag_correction() ? "yes" : "no");
+  std::printf("  accel correction: %s, mag correction: %s\n", h->accel_correction() ? "yes" : "no",
+              h->mag_correction() ? "yes" : "no");
   std::printf("  flash record: %zu bytes, CRC-32 0x%08X\n", cal::kRecordSize,
               cal::make_record(c).crc32);
 }
@@ -277,14 +279,14 @@ void add_calibrate_command(CLI::App& app) {
   a->add_option("--still-std", accel.still.max_std_codes,
                 "a window is still when each accel axis std is at most this (codes)")
       ->capture_default_str();
-  a->add_option("--max-tilt", accel.max_tilt_deg,
-                "largest angle of a position from its axis (deg)")
+  a->add_option("--max-tilt", accel.max_tilt_deg, "largest angle of a position from its axis (deg)")
       ->capture_default_str();
   a->callback([] { run_accel(accel); });
 
   static MagOptions mag;
   auto* m = cmd->add_subcommand(
-      "mag", "Magnetometer ellipsoid fit (hard and soft iron) from a sweep through all orientations");
+      "mag",
+      "Magnetometer ellipsoid fit (hard and soft iron) from a sweep through all orientations");
   add_input_options(m, mag.in);
   m->add_flag("--paper-only", mag.paper_only,
               "write only max/min (centre and diagonal scale), no [mag.correction]");
@@ -299,6 +301,10 @@ void add_calibrate_command(CLI::App& app) {
   g->add_option("--max-p2p", gyro.cfg.max_peak_to_peak_codes, "largest peak-to-peak (codes)")
       ->capture_default_str();
   g->add_option("--max-variance", gyro.cfg.max_variance_codes2, "largest variance (codes^2)")
+      ->capture_default_str();
+  gyro.cfg.max_accel_mag_peak_to_peak_codes = 2000;
+  g->add_option("--max-accel-mag-p2p", gyro.cfg.max_accel_mag_peak_to_peak_codes,
+                "largest accel/mag peak-to-peak (codes; catches a constant-rate turn; 0 = off)")
       ->capture_default_str();
   g->callback([] { run_gyro(gyro); });
 

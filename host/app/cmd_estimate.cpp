@@ -76,8 +76,9 @@ void run_estimate(const EstimateOptions& o) {
                  "rows skipped, %zu rejected by the filter, %zu without magnetometer; "
                  "%llu re-initialisations, %llu gaps\n",
                  o.imu_csv.c_str(), s.rows, reader.file_has_mag() ? "9-axis" : "6-axis",
-                 o.out == "-" ? "stdout" : o.out.c_str(), std::string(runner.filter().name()).c_str(),
-                 o.frame.c_str(), s.skipped_rows, s.rejected_rows, s.mag_missing_rows,
+                 o.out == "-" ? "stdout" : o.out.c_str(),
+                 std::string(runner.filter().name()).c_str(), o.frame.c_str(), s.skipped_rows,
+                 s.rejected_rows, s.mag_missing_rows,
                  static_cast<unsigned long long>(c.reinitialisations),
                  static_cast<unsigned long long>(c.gaps));
   }

@@ -94,7 +94,8 @@ void run_eval(const EvalOptions& o) {
   };
   const unsigned jobs = std::clamp(o.jobs, 1u, 64u);
   std::vector<std::thread> threads;
-  for (unsigned j = 0; j < std::min<std::size_t>(jobs, paths.size()); ++j) threads.emplace_back(worker);
+  for (unsigned j = 0; j < std::min<std::size_t>(jobs, paths.size()); ++j)
+    threads.emplace_back(worker);
   for (std::thread& t : threads) t.join();
   for (const std::string& e : errors) {
     if (!e.empty()) fail(1, e);
@@ -139,14 +140,15 @@ void run_eval(const EvalOptions& o) {
   if (!o.csv.empty()) {
     std::FILE* f = std::fopen(o.csv.c_str(), "w");
     if (f == nullptr) fail(3, o.csv + ": cannot create");
-    std::fprintf(f, "filter,trial,total_deg,heading_deg,inclination_deg,samples,valid_rows,"
-                    "missing_estimates\n");
+    std::fprintf(f,
+                 "filter,trial,total_deg,heading_deg,inclination_deg,samples,valid_rows,"
+                 "missing_estimates\n");
     for (std::size_t k = 0; k < filters.size(); ++k) {
       for (const auto& row : scores) {
         const eval::TrialScore& s = row[k];
         std::fprintf(f, "%s,%s,%.6f,%.6f,%.6f,%zu,%zu,%zu\n", s.filter.c_str(), s.trial.c_str(),
-                     s.rmse.total, s.rmse.heading, s.rmse.inclination, s.rmse.samples,
-                     s.valid_rows, s.missing_est);
+                     s.rmse.total, s.rmse.heading, s.rmse.inclination, s.rmse.samples, s.valid_rows,
+                     s.missing_est);
       }
       std::fprintf(f, "%s,mean,%.6f,%.6f,%.6f,%zu,,\n", filters[k].c_str(), means[k].total,
                    means[k].heading, means[k].inclination, means[k].samples);

@@ -85,7 +85,8 @@ int run_process(const std::vector<std::string>& argv) {
 
 void run_plot(const PlotOptions& o) {
   eval::NavFrame frame{};
-  if (!eval::parse_nav_frame(o.frame, frame)) fail(2, "--frame: '" + o.frame + "' is not ned or enu");
+  if (!eval::parse_nav_frame(o.frame, frame))
+    fail(2, "--frame: '" + o.frame + "' is not ned or enu");
   std::vector<std::string> filters = o.filters;
   if (filters.empty()) filters = {"gyro", std::string(est::AnyFilter::kDefaultName)};
   for (const std::string& f : filters) {
@@ -143,8 +144,9 @@ void run_plot(const PlotOptions& o) {
 void add_plot_command(CLI::App& app) {
   auto opts = std::make_shared<PlotOptions>();
   auto* cmd = app.add_subcommand(
-      "plot", "Plot roll/pitch/yaw vs time of filters over an IMU CSV file (like the paper's "
-              "Fig. 6) to a PNG");
+      "plot",
+      "Plot roll/pitch/yaw vs time of filters over an IMU CSV file (like the paper's "
+      "Fig. 6) to a PNG");
   cmd->add_option("--imu-csv", opts->imu_csv, "Input IMU CSV file (as for `ahrs estimate`)")
       ->required();
   cmd->add_option("--filter", opts->filters, "Filter to plot (repeatable; default gyro and mekf)");

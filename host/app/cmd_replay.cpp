@@ -24,7 +24,9 @@ void add_replay_command(CLI::App& app) {
       "replay",
       "Replay a recorded log (ahrs raw log, candump -l log, or plain bytes) through the same "
       "pipeline as `ahrs run`, as fast as possible or in real time");
-  cmd->add_option("FILE", state->file, "Log file (.gz accepted)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("FILE", state->file, "Log file (.gz accepted)")
+      ->required()
+      ->check(CLI::ExistingFile);
   RunFlags& f = state->flags;
   add_processing_options(cmd, f, /*outputs=*/true);
   f.opt["can-base-id"] = cmd->add_option("--can-base-id", f.v.can_base_id,

@@ -44,8 +44,8 @@ void add_run_command(CLI::App& app) {
   RunFlags& f = state->flags;
   add_live_input_options(cmd, f);
   add_processing_options(cmd, f, /*outputs=*/true);
-  f.opt["record"] = cmd->add_option("--record", f.v.record,
-                                    "Also record the raw input: raw log (serial) or candump log (CAN)");
+  f.opt["record"] = cmd->add_option(
+      "--record", f.v.record, "Also record the raw input: raw log (serial) or candump log (CAN)");
   cmd->footer(
       "Examples:\n"
       "  ahrs run --serial /dev/ttyUSB0 --baud 460800 --calibration board.toml\n"
@@ -56,7 +56,8 @@ void add_run_command(CLI::App& app) {
     const RunFlags& fl = state->flags;
     io::RunOptions o = merge_options("run", fl);
     if (o.serial.empty() && o.can.empty()) {
-      fail("run", "no input: give --serial DEV or --can IFACE (or input.serial/input.can in --config)", 2);
+      fail("run",
+           "no input: give --serial DEV or --can IFACE (or input.serial/input.can in --config)", 2);
     }
     const bool can = !o.can.empty();
     io::SessionConfig cfg;

@@ -40,35 +40,40 @@ inline std::vector<std::string> filter_names() {
 
 /// Input options of live commands (--serial, --can, --baud, --can-base-id, --wait).
 inline void add_live_input_options(CLI::App* cmd, RunFlags& f) {
-  auto* serial = cmd->add_option("--serial", f.v.serial, "Serial device of the board (e.g. /dev/ttyUSB0)");
-  auto* can = cmd->add_option("--can", f.v.can, "SocketCAN interface of the board (e.g. can0, vcan0)");
+  auto* serial =
+      cmd->add_option("--serial", f.v.serial, "Serial device of the board (e.g. /dev/ttyUSB0)");
+  auto* can =
+      cmd->add_option("--can", f.v.can, "SocketCAN interface of the board (e.g. can0, vcan0)");
   serial->excludes(can);
   f.opt["serial"] = serial;
   f.opt["can"] = can;
-  f.opt["baud"] = cmd->add_option("--baud", f.v.baud, "Serial baud rate (115200, 230400, 460800, 921600)")
-                      ->check(CLI::Range(9600u, 4000000u))
-                      ->default_str("115200");
+  f.opt["baud"] =
+      cmd->add_option("--baud", f.v.baud, "Serial baud rate (115200, 230400, 460800, 921600)")
+          ->check(CLI::Range(9600u, 4000000u))
+          ->default_str("115200");
   f.opt["can-base-id"] = cmd->add_option("--can-base-id", f.v.can_base_id,
                                          "First of the board's six CAN IDs (e.g. 0x100)")
                              ->check(CLI::Range(0, 0x7FA))
                              ->default_str("0x100");
   f.opt["wait"] = cmd->add_flag("--wait", f.v.wait_for_device,
                                 "Start even if the device/interface is not there yet (retry)");
-  f.opt["duration"] =
-      cmd->add_option("--duration", f.duration_s, "Stop after this many seconds (default: run until stopped)")
-          ->check(CLI::NonNegativeNumber);
+  f.opt["duration"] = cmd->add_option("--duration", f.duration_s,
+                                      "Stop after this many seconds (default: run until stopped)")
+                          ->check(CLI::NonNegativeNumber);
 }
 
 /// Processing and output options (all three commands).
 inline void add_processing_options(CLI::App* cmd, RunFlags& f, bool outputs) {
-  f.opt["config"] = cmd->add_option("--config", f.config, "Configuration file (TOML, see docs/host.md)")
-                        ->check(CLI::ExistingFile);
-  f.opt["calibration"] = cmd->add_option("--calibration", f.v.calibration_file,
-                                         "Calibration file (TOML schema v1)")
-                             ->check(CLI::ExistingFile);
-  f.opt["rate"] = cmd->add_option("--rate", f.v.rate_hz,
-                                  "Board sample rate in Hz until the board reports its own (default 100)")
-                      ->check(CLI::Range(0.1, 10000.0));
+  f.opt["config"] =
+      cmd->add_option("--config", f.config, "Configuration file (TOML, see docs/host.md)")
+          ->check(CLI::ExistingFile);
+  f.opt["calibration"] =
+      cmd->add_option("--calibration", f.v.calibration_file, "Calibration file (TOML schema v1)")
+          ->check(CLI::ExistingFile);
+  f.opt["rate"] =
+      cmd->add_option("--rate", f.v.rate_hz,
+                      "Board sample rate in Hz until the board reports its own (default 100)")
+          ->check(CLI::Range(0.1, 10000.0));
   f.opt["still"] = cmd->add_option("--still", f.v.still_s,
                                    "Start-up still period for the gyro null, s (default 2)")
                        ->check(CLI::Range(0.01, 300.0));
@@ -83,15 +88,18 @@ inline void add_processing_options(CLI::App* cmd, RunFlags& f, bool outputs) {
   if (!outputs) return;
   f.opt["filter"] = cmd->add_option("--filter", f.v.filter, "Filter: mekf (default), paper, gyro")
                         ->check(CLI::IsMember(filter_names()));
-  f.opt["frame"] = cmd->add_option("--frame", f.frame, "Navigation frame of the output: ned (default) or enu")
-                       ->check(CLI::IsMember({"ned", "enu"}));
-  f.opt["out"] = cmd->add_option("--out", f.v.out, "Output file, '-' for stdout (default), '' for none");
+  f.opt["frame"] =
+      cmd->add_option("--frame", f.frame, "Navigation frame of the output: ned (default) or enu")
+          ->check(CLI::IsMember({"ned", "enu"}));
+  f.opt["out"] =
+      cmd->add_option("--out", f.v.out, "Output file, '-' for stdout (default), '' for none");
   f.opt["format"] = cmd->add_option("--format", f.format, "Output format: csv (default) or jsonl")
                         ->check(CLI::IsMember({"csv", "jsonl"}));
-  f.opt["udp"] = cmd->add_option("--udp", f.v.udp,
-                                 "Send one UDP datagram per sample to HOST:PORT (PORT alone: 127.0.0.1)");
-  f.opt["udp-format"] = cmd->add_option("--udp-format", f.udp_format, "UDP datagrams: binary (default) or jsonl")
-                            ->check(CLI::IsMember({"binary", "jsonl"}));
+  f.opt["udp"] = cmd->add_option(
+      "--udp", f.v.udp, "Send one UDP datagram per sample to HOST:PORT (PORT alone: 127.0.0.1)");
+  f.opt["udp-format"] =
+      cmd->add_option("--udp-format", f.udp_format, "UDP datagrams: binary (default) or jsonl")
+          ->check(CLI::IsMember({"binary", "jsonl"}));
 }
 
 /// Prints "ahrs CMD: error: MESSAGE" and throws the CLI11 runtime error (exit code `code`).

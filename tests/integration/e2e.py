@@ -46,7 +46,7 @@ def check(cond, msg):
 class Proc:
     """A background process in its own process group, stdout/stderr to files."""
 
-    def __init__(self, name, argv, workdir, stdout=None, stdin=None, env=None):
+    def __init__(self, name, argv, workdir, stdout=None, stdin=None, env=None, cwd=None):
         self.name = name
         self.argv = [str(a) for a in argv]
         self.out_path = stdout or os.path.join(workdir, f"{name}.out")
@@ -56,7 +56,7 @@ class Proc:
         log(f"start {name}: {' '.join(self.argv)}")
         self.p = subprocess.Popen(self.argv, stdout=self._out, stderr=self._err,
                                   stdin=stdin if stdin is not None else subprocess.DEVNULL,
-                                  start_new_session=True, env=env)
+                                  start_new_session=True, env=env, cwd=cwd)
         _procs.append(self)
 
     def alive(self):
@@ -69,7 +69,7 @@ class Proc:
         except subprocess.TimeoutExpired:
             return None
 
-    def signal(self, sig):
+    def send(self, sig):
         if self.alive():
             try:
                 os.killpg(self.p.pid, sig)
@@ -79,11 +79,11 @@ class Proc:
     def stop(self, sig=signal.SIGINT, timeout_s=10.0):
         """Sends sig, waits, kills after timeout_s; returns the exit code."""
         if self.alive():
-            self.signal(sig)
+            self.send(sig)
             rc = self.wait(timeout_s)
             if rc is None:
                 log(f"{self.name} did not end within {timeout_s} s of {sig!r}: killed")
-                self.signal(signal.SIGKILL)
+                self.send(signal.SIGKILL)
                 self.p.wait(timeout=10)
         self._out.flush()
         self._err.flush()
@@ -102,7 +102,7 @@ class Proc:
 def _end_all():
     for pr in _procs:
         if pr.alive():
-            pr.signal(signal.SIGKILL)
+            pr.send(signal.SIGKILL)
             try:
                 pr.p.wait(timeout=5)
             except subprocess.TimeoutExpired:

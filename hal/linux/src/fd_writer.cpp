@@ -12,12 +12,18 @@ FdWriter::FdWriter(int fd, bool blocking, bool owned)
     : fd_(fd), blocking_(blocking), owned_(owned) {
   if (fd_ >= 0) {
     const int fl = ::fcntl(fd_, F_GETFL);
+    original_flags_ = fl;
     if (fl >= 0) ::fcntl(fd_, F_SETFL, blocking_ ? (fl & ~O_NONBLOCK) : (fl | O_NONBLOCK));
   }
 }
 
 FdWriter::~FdWriter() {
-  if (owned_ && fd_ >= 0) ::close(fd_);
+  if (fd_ < 0) return;
+  if (owned_) {
+    ::close(fd_);
+  } else if (original_flags_ >= 0) {
+    ::fcntl(fd_, F_SETFL, original_flags_);
+  }
 }
 
 Status FdWriter::open_file(const std::string& path) {

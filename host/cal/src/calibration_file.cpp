@@ -146,9 +146,9 @@ Expected<AffineCorrection> correction_at(const Ctx& ctx, const toml::table& t,
 
 Expected<CalibrationFile> parse_table(const Ctx& ctx, const toml::table& root) {
   CalibrationFile f;
-  if (auto e = check_keys(ctx, root, "",
-                          {"version", "g_mps2", "mag_field_gauss", "accel", "mag", "gyro",
-                           "mounting"})) {
+  if (auto e = check_keys(
+          ctx, root, "",
+          {"version", "g_mps2", "mag_field_gauss", "accel", "mag", "gyro", "mounting"})) {
     return *e;
   }
   // version
@@ -158,8 +158,9 @@ Expected<CalibrationFile> parse_table(const Ctx& ctx, const toml::table& root) {
     auto v = n->as_integer();
     if (v == nullptr) return ctx.error("version", "expected integer 1", n);
     if (v->get() != 1) {
-      return ctx.error("version", "unsupported schema version " + std::to_string(v->get()) +
-                                      " (this program reads version 1)",
+      return ctx.error("version",
+                       "unsupported schema version " + std::to_string(v->get()) +
+                           " (this program reads version 1)",
                        n);
     }
   }
@@ -258,7 +259,8 @@ Expected<CalibrationFile> parse_table(const Ctx& ctx, const toml::table& root) {
       }
       Mounting mt;
       for (std::size_t i = 0; i < 3; ++i) {
-        for (std::size_t j = 0; j < 3; ++j) mt.matrix[i][j] = static_cast<std::int8_t>(f.mounting[i][j]);
+        for (std::size_t j = 0; j < 3; ++j)
+          mt.matrix[i][j] = static_cast<std::int8_t>(f.mounting[i][j]);
       }
       if (!mt.validate().ok()) {
         return ctx.error("mounting.matrix",
@@ -298,8 +300,9 @@ std::string triple(const std::array<T, 3>& a) {
 
 void write_correction(std::ostringstream& o, const char* name, const AffineCorrection& c,
                       const char* unit) {
-  o << "\n[" << name << ".correction]   # v1 extension, host only: x' = matrix * x + offset (body "
-                        "FRD)\n";
+  o << "\n[" << name
+    << ".correction]   # v1 extension, host only: x' = matrix * x + offset (body "
+       "FRD)\n";
   o << "matrix = [" << triple(c.matrix[0]) << ", " << triple(c.matrix[1]) << ", "
     << triple(c.matrix[2]) << "]\n";
   o << "offset = " << triple(c.offset) << "   # " << unit << "\n";
@@ -339,7 +342,8 @@ Expected<CalibrationFile> parse_calibration_toml(std::string_view text,
 Expected<CalibrationFile> load_calibration_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    return Error{path.string() + ": cannot open: " + std::error_code(errno, std::generic_category()).message()};
+    return Error{path.string() +
+                 ": cannot open: " + std::error_code(errno, std::generic_category()).message()};
   }
   std::ostringstream ss;
   ss << in.rdbuf();
@@ -378,8 +382,8 @@ Done save_calibration_file(const std::filesystem::path& path, const CalibrationF
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) {
-      return Error{tmp.string() + ": cannot create: " +
-                   std::error_code(errno, std::generic_category()).message()};
+      return Error{tmp.string() +
+                   ": cannot create: " + std::error_code(errno, std::generic_category()).message()};
     }
     out << to_toml(file);
     out.flush();
@@ -407,14 +411,13 @@ Expected<CalibrationInput> to_input(const CalibrationFile& f, std::string_view s
   in.mag_max = f.mag_max;
   in.mag_min = f.mag_min;
   for (std::size_t i = 0; i < 3; ++i) {
-    for (const auto& [name, mx, mn] :
-         {std::tuple{"accel", f.accel_max[i], f.accel_min[i]},
-          std::tuple{"mag", f.mag_max[i], f.mag_min[i]}}) {
+    for (const auto& [name, mx, mn] : {std::tuple{"accel", f.accel_max[i], f.accel_min[i]},
+                                       std::tuple{"mag", f.mag_max[i], f.mag_min[i]}}) {
       if (mx <= mn) {
-        return ctx.error(std::string(name) + ".max[" + std::to_string(i) + "]",
-                         "must be greater than " + std::string(name) + ".min[" +
-                             std::to_string(i) + "]",
-                         nullptr);
+        return ctx.error(
+            std::string(name) + ".max[" + std::to_string(i) + "]",
+            "must be greater than " + std::string(name) + ".min[" + std::to_string(i) + "]",
+            nullptr);
       }
     }
     auto s = to_micro(f.gyro_sensitivity_mv_per_dps[i]);

@@ -15,7 +15,8 @@ namespace {
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
@@ -24,7 +25,8 @@ std::vector<std::string_view> split(std::string_view line) {
   std::size_t start = 0;
   while (true) {
     const std::size_t comma = line.find(',', start);
-    out.push_back(trim(line.substr(start, comma == std::string_view::npos ? line.npos : comma - start)));
+    out.push_back(
+        trim(line.substr(start, comma == std::string_view::npos ? line.npos : comma - start)));
     if (comma == std::string_view::npos) break;
     start = comma + 1;
   }
@@ -32,9 +34,15 @@ std::vector<std::string_view> split(std::string_view line) {
 }
 
 constexpr std::array<std::array<std::string_view, 3>, kChannelCount> kNames = {{
-    {"a_x", "ax", "c0"}, {"a_y", "ay", "c1"}, {"a_z", "az", "c2"},
-    {"g_x", "gx", "c3"}, {"g_y", "gy", "c4"}, {"g_z", "gz", "c5"},
-    {"m_x", "mx", "c6"}, {"m_y", "my", "c7"}, {"m_z", "mz", "c8"},
+    {"a_x", "ax", "c0"},
+    {"a_y", "ay", "c1"},
+    {"a_z", "az", "c2"},
+    {"g_x", "gx", "c3"},
+    {"g_y", "gy", "c4"},
+    {"g_z", "gz", "c5"},
+    {"m_x", "mx", "c6"},
+    {"m_y", "my", "c7"},
+    {"m_z", "mz", "c8"},
 }};
 
 bool parse_code(std::string_view s, std::uint16_t& out) {
@@ -112,8 +120,8 @@ Expected<std::vector<RawSample>> read_code_csv(std::istream& in, std::string_vie
 Expected<std::vector<RawSample>> read_code_csv(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) {
-    return Error{path.string() + ": cannot open: " +
-                 std::error_code(errno, std::generic_category()).message()};
+    return Error{path.string() +
+                 ": cannot open: " + std::error_code(errno, std::generic_category()).message()};
   }
   return read_code_csv(in, path.string());
 }
@@ -144,8 +152,8 @@ Expected<std::vector<RawSample>> read_gpadc_capture(const std::filesystem::path&
                                                     std::uint64_t* rejected) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    return Error{path.string() + ": cannot open: " +
-                 std::error_code(errno, std::generic_category()).message()};
+    return Error{path.string() +
+                 ": cannot open: " + std::error_code(errno, std::generic_category()).message()};
   }
   return read_gpadc_capture(in, path.string(), rejected);
 }

@@ -93,7 +93,8 @@ std::vector<StillSegment> find_still_segments(const std::vector<RawSample>& samp
     if (seg_windows > 0) {
       double dist = 0;
       for (std::size_t c = 0; c < 3; ++c) {
-        dist = std::max(dist, std::fabs(ws.mean[c] - seg_sum[c] / static_cast<double>(seg_windows)));
+        dist =
+            std::max(dist, std::fabs(ws.mean[c] - seg_sum[c] / static_cast<double>(seg_windows)));
       }
       if (dist > cfg.merge_codes) close(begin);
     }
@@ -241,8 +242,9 @@ Expected<AffineModel> fit_mag_ellipsoid(const std::vector<Vector3>& mag_codes,
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(d, Eigen::ComputeThinU | Eigen::ComputeThinV);
   const auto& sv = svd.singularValues();
   if (sv[8] < 1e-6 * sv[0]) {
-    return Error{"ellipsoid fit: the points do not span an ellipsoid (rotate the board through "
-                 "all orientations, not only in one plane)"};
+    return Error{
+        "ellipsoid fit: the points do not span an ellipsoid (rotate the board through "
+        "all orientations, not only in one plane)"};
   }
   const Eigen::VectorXd p = svd.solve(Eigen::VectorXd::Ones(n));
   Matrix3d m;
@@ -252,8 +254,9 @@ Expected<AffineModel> fit_mag_ellipsoid(const std::vector<Vector3>& mag_codes,
   const double kk = 1.0 + o.dot(m * o);
   Eigen::SelfAdjointEigenSolver<Matrix3d> es(m / kk);
   if (es.info() != Eigen::Success || !(es.eigenvalues().minCoeff() > 0)) {
-    return Error{"ellipsoid fit: the solution is not an ellipsoid (too few orientations or a "
-                 "disturbed sweep)"};
+    return Error{
+        "ellipsoid fit: the solution is not an ellipsoid (too few orientations or a "
+        "disturbed sweep)"};
   }
   const double field = cfg.field_gauss;
   // W' = field * sqrt(A), symmetric; in normalised coordinates.
@@ -373,7 +376,8 @@ Expected<PaperSplit> to_paper_and_correction(const AffineModel& model, double re
   }
   Matrix3d pm;
   for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) pm(i, j) = mounting[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+    for (int j = 0; j < 3; ++j)
+      pm(i, j) = mounting[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
   }
   pm *= paper_sign(sensor);
   out.correction.matrix = from_eigen(Matrix3d(pm * t * s_inv * pm.transpose()));

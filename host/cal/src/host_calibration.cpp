@@ -11,8 +11,9 @@ Expected<HostCalibration> HostCalibration::from_file(const CalibrationFile& file
   if (!in) return Error{in.error()};
   auto fixed = compute_calibration(*in);
   if (!fixed) {
-    return Error{std::string(source_name) + ": the calibration does not fit the fixed-point format (" +
-                 fixed.status().str() + ")"};
+    return Error{std::string(source_name) +
+                 ": the calibration does not fit the fixed-point format (" + fixed.status().str() +
+                 ")"};
   }
   HostCalibration h;
   h.fixed_ = *fixed;

@@ -60,6 +60,8 @@ void MekfFilter::reset() {
   acc_lp_.setZero();
   acc_lp_n_.setZero();
   rest_time_s_ = 0.0;
+  rest_anchor_.setZero();
+  time_since_init_s_ = 0.0;
   mag_ref_valid_ = false;
   mag_ref_norm_ = mag_ref_dip_rad_ = 0.0;
   mag_cand_norm_ = mag_cand_dip_rad_ = 0.0;
@@ -102,6 +104,8 @@ void MekfFilter::initialise(const ImuSample& s, bool use_mag, bool keep_bias) {
   mag_cand_norm_ = mag_ref_norm_;
   mag_cand_dip_rad_ = mag_ref_dip_rad_;
   mag_cand_time_s_ = mag_reject_time_s_ = 0.0;
+  time_since_init_s_ = 0.0;
+  rest_anchor_ = s.gyro_radps;
   est_.flags.initialised = true;
   est_.flags.mag_disturbed = false;
 }
@@ -126,6 +130,7 @@ const Estimate& MekfFilter::update(const ImuSample& s) {
   const Eigen::Matrix3d c = q_.toRotationMatrix();  // C_nb: body -> NED
   sum_c_dt_.noalias() += c * dt;
   window_s_ += dt;
+  time_since_init_s_ += dt;
   const Eigen::Vector3d f_n = c * s.accel_mps2;
   sum_f_n_ += f_n;
   lowpass_accel(f_n, dt);
@@ -143,10 +148,22 @@ const Estimate& MekfFilter::update(const ImuSample& s) {
     const double a = std::min(1.0, dt / 0.5);
     gyro_lp_ += a * (s.gyro_radps - gyro_lp_);
     acc_lp_ += a * (s.accel_mps2 - acc_lp_);
+    // Rest: the raw rate and the specific force stay close to their low-passes, the low-passed
+    // rate stays constant since the rest began (a slow swing's turning point has a small but
+    // changing rate) and lies near the bias estimate (or within 3 sigma of it while the bias is
+    // still uncertain).
+    const double rate_th = std::max(cfg_.rest_gyro_th_radps,
+                                    3.0 * std::sqrt(p_.block<3, 3>(3, 3).trace() / 3.0));
     const bool still = (s.gyro_radps - gyro_lp_).norm() < cfg_.rest_gyro_th_radps &&
-                       gyro_lp_.norm() < cfg_.rest_gyro_th_radps &&
+                       (gyro_lp_ - bias_).norm() < rate_th &&
                        (s.accel_mps2 - acc_lp_).norm() < cfg_.rest_accel_th_mps2;
-    rest_time_s_ = still ? rest_time_s_ + dt : 0.0;
+    if (!still || rest_time_s_ == 0.0 ||
+        (gyro_lp_ - rest_anchor_).norm() > cfg_.rest_rate_th_radps) {
+      rest_anchor_ = gyro_lp_;
+      rest_time_s_ = still ? dt : 0.0;
+    } else {
+      rest_time_s_ += dt;
+    }
     est_.flags.at_rest = rest_time_s_ >= cfg_.rest_min_time_s;
   }
 
@@ -241,6 +258,10 @@ void MekfFilter::update_accel(const Eigen::Vector3d& f_n, double dev_rms) {
   }
   Eigen::Matrix<double, 6, 2> k = p_ * h.transpose() * s.inverse();
   k.row(2).setZero();  // the accelerometer never changes heading
+  // The low-passed measurement lags the state by about the filter's delay; with the full Kalman
+  // gain the bias (an integrator) would oscillate. A reduced gain is still a valid (suboptimal)
+  // gain: the Joseph form keeps P consistent with it.
+  k.bottomRows<3>() *= cfg_.accel_bias_gain;
   const Vec6 dx = k * y;
   joseph<2>(p_, k, h, r);
   inject(dx);
@@ -255,6 +276,15 @@ void MekfFilter::update_mag(const Eigen::Vector3d& m_n, double t) {
     mag_ref_norm_ = mag_cand_norm_ = norm;
     mag_ref_dip_rad_ = mag_cand_dip_rad_ = dip;
     mag_ref_valid_ = true;
+  }
+  if (time_since_init_s_ < cfg_.mag_init_time_s) {
+    // Start-up: the reference follows the field (the first dip was taken with the first,
+    // uncorrected tilt).
+    const double a = std::min(1.0, t / 1.0);
+    mag_ref_norm_ += a * (norm - mag_ref_norm_);
+    mag_ref_dip_rad_ += a * (dip - mag_ref_dip_rad_);
+    mag_cand_norm_ = mag_ref_norm_;
+    mag_cand_dip_rad_ = mag_ref_dip_rad_;
   }
   // Disturbance check against the learned reference.
   const bool ok = std::abs(norm - mag_ref_norm_) < cfg_.mag_norm_tol * mag_ref_norm_ &&

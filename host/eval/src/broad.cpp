@@ -7,8 +7,8 @@
 #include <optional>
 #include <system_error>
 
-#include "ahrs/eval/runner.hpp"
 #include "ahrs/estimator/filters.hpp"
+#include "ahrs/eval/runner.hpp"
 
 namespace ahrs::eval {
 namespace {

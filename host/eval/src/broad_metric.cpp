@@ -14,8 +14,8 @@ AttitudeError attitude_error(const Eigen::Quaterniond& q_est, const Eigen::Quate
   if (!std::isfinite(n_est) || !std::isfinite(n_gt) || n_est == 0.0 || n_gt == 0.0) {
     return {kNaN, kNaN, kNaN};
   }
-  const Eigen::Quaterniond d =
-      Eigen::Quaterniond(q_est.coeffs() / n_est) * Eigen::Quaterniond(q_gt.coeffs() / n_gt).conjugate();
+  const Eigen::Quaterniond d = Eigen::Quaterniond(q_est.coeffs() / n_est) *
+                               Eigen::Quaterniond(q_gt.coeffs() / n_gt).conjugate();
   const double w = std::abs(d.w());
   const double z = std::abs(d.z());
   AttitudeError e;

@@ -166,8 +166,8 @@ Status AttitudeCsvWriter::write(const AttitudeRow& row) {
   format(row, line_);
   line_ += '\n';
   if (std::fwrite(line_.data(), 1, line_.size(), file_) != line_.size()) {
-    error_ = (is_stdout_ ? std::string("stdout") : path_) + ": write failed: " +
-             std::strerror(errno);
+    error_ =
+        (is_stdout_ ? std::string("stdout") : path_) + ": write failed: " + std::strerror(errno);
     return StatusCode::kUnavailable;
   }
   return Status::Ok();
@@ -179,8 +179,8 @@ Status AttitudeCsvWriter::close() {
   if (!is_stdout_) ok = (std::fclose(file_) == 0) && ok;
   file_ = nullptr;
   if (!ok) {
-    error_ = (is_stdout_ ? std::string("stdout") : path_) + ": write failed: " +
-             std::strerror(errno);
+    error_ =
+        (is_stdout_ ? std::string("stdout") : path_) + ": write failed: " + std::strerror(errno);
     return StatusCode::kUnavailable;
   }
   return Status::Ok();

@@ -102,8 +102,8 @@ CandumpParse parse_candump_line(std::string_view line, CandumpRecord& out) {
   return CandumpParse::kOk;
 }
 
-void format_candump_line(std::int64_t t_us, std::string_view interface,
-                         const hal::CanFrame& frame, bool error_frame, std::string& out) {
+void format_candump_line(std::int64_t t_us, std::string_view interface, const hal::CanFrame& frame,
+                         bool error_frame, std::string& out) {
   out.push_back('(');
   // candump writes the seconds zero-padded to ten digits.
   std::string t;

@@ -1,12 +1,12 @@
 // TOML configuration file of the host program (see config.hpp).
 #include "ahrs/io/config.hpp"
 
+#include <toml++/toml.h>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "ahrs/estimator/filters.hpp"
 
@@ -191,8 +191,7 @@ bool apply_table(const Ctx& c, const toml::table& root, const std::string& base_
                     {"serial", "baud", "can", "can_base_id", "rate_hz", "adopt_board_rate",
                      "wait_for_device"}) ||
         !get_string(c, *t, p, "serial", o.serial) ||
-        !get_int(c, *t, p, "baud", 9600, 4000000, o.baud) ||
-        !get_string(c, *t, p, "can", o.can) ||
+        !get_int(c, *t, p, "baud", 9600, 4000000, o.baud) || !get_string(c, *t, p, "can", o.can) ||
         !get_int(c, *t, p, "can_base_id", 0, 0x7FA, o.can_base_id) ||
         !get_number(c, *t, p, "rate_hz", 0.1, 10000.0, o.rate_hz) ||
         !get_bool(c, *t, p, "adopt_board_rate", o.adopt_board_rate) ||
@@ -214,7 +213,8 @@ bool apply_table(const Ctx& c, const toml::table& root, const std::string& base_
         !get_number(c, *t, p, "still_s", 0.01, 300.0, o.still_s) ||
         !get_number(c, *t, p, "still_timeout_s", -1.0, 86400.0, o.still_timeout_s) ||
         !get_int(c, *t, p, "still_max_p2p_codes", 1, 65535, o.still_max_p2p_codes) ||
-        !get_int(c, *t, p, "still_max_variance_codes2", 1, 1000000000, o.still_max_variance_codes2)) {
+        !get_int(c, *t, p, "still_max_variance_codes2", 1, 1000000000,
+                 o.still_max_variance_codes2)) {
       return false;
     }
     if (!file.empty()) {
@@ -282,7 +282,8 @@ bool apply_table(const Ctx& c, const toml::table& root, const std::string& base_
   }
   if (!ok) return false;
   if (const auto* t = sub_table(c, root, "record", ok)) {
-    if (!check_keys(c, *t, "record.", {"file"}) || !get_string(c, *t, "record.", "file", o.record)) {
+    if (!check_keys(c, *t, "record.", {"file"}) ||
+        !get_string(c, *t, "record.", "file", o.record)) {
       return false;
     }
   }

@@ -85,7 +85,7 @@ std::string quoted_excerpt(std::string_view s) {
 
 struct ImuCsvReader::Stream {
   gzFile file = nullptr;
-  std::string buf;        // bytes read, not yet consumed, from `pos`
+  std::string buf;  // bytes read, not yet consumed, from `pos`
   std::size_t pos = 0;
   bool eof = false;
   bool read_error = false;
@@ -153,7 +153,7 @@ bool ImuCsvReader::read_line() {
     }
     if (!s.fill()) {
       if (s.read_error) return false;  // a truncated/corrupt stream: no partial last line
-      if (s.pos < s.buf.size()) {  // last line without '\n'
+      if (s.pos < s.buf.size()) {      // last line without '\n'
         line_view_ = std::string_view(s.buf).substr(s.pos);
         s.pos = s.buf.size();
         ++line_no_;
@@ -174,7 +174,8 @@ Status ImuCsvReader::open(const std::string& path, const std::vector<std::string
   stream_->file = gzopen(path.c_str(), "rb");
   if (stream_->file == nullptr) {
     const int err = errno;
-    return fail(0, std::string("cannot open: ") + (err != 0 ? std::strerror(err) : "gzopen failed"));
+    return fail(0,
+                std::string("cannot open: ") + (err != 0 ? std::strerror(err) : "gzopen failed"));
   }
   gzbuffer(stream_->file, 1u << 17);
   return read_header(extra_columns);
@@ -301,7 +302,8 @@ Result<bool> ImuCsvReader::next(ImuCsvRow& row) {
   row.gyro_radps = {v[4], v[5], v[6]};
   row.mag = {v[7], v[8], v[9]};
   bool finite = true;
-  for (int r = 0; r < kRoleMagFirst; ++r) finite = finite && std::isfinite(v[static_cast<std::size_t>(r)]);
+  for (int r = 0; r < kRoleMagFirst; ++r)
+    finite = finite && std::isfinite(v[static_cast<std::size_t>(r)]);
   row.finite = finite;
   const bool mag_finite = std::isfinite(v[7]) && std::isfinite(v[8]) && std::isfinite(v[9]);
   row.has_mag = has_mag_columns_ && mag_finite;
@@ -399,9 +401,10 @@ Status ImuCsvWriter::open(const std::string& path, bool with_mag) {
   stream_->line = with_mag ? "t,ax,ay,az,gx,gy,gz,mx,my,mz\n" : "t,ax,ay,az,gx,gy,gz\n";
   const std::string header = stream_->line;
   stream_->line.clear();
-  const bool ok = gz ? gzwrite(stream_->gz, header.data(), static_cast<unsigned>(header.size())) ==
-                           static_cast<int>(header.size())
-                     : std::fwrite(header.data(), 1, header.size(), stream_->plain) == header.size();
+  const bool ok =
+      gz ? gzwrite(stream_->gz, header.data(), static_cast<unsigned>(header.size())) ==
+               static_cast<int>(header.size())
+         : std::fwrite(header.data(), 1, header.size(), stream_->plain) == header.size();
   if (!ok) {
     error_ = path + ": write failed";
     return StatusCode::kUnavailable;

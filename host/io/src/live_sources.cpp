@@ -74,8 +74,8 @@ class SerialSource final : public FrameSource {
     }
     auto r = port_.read(buf_, timeout_ms);
     if (r.ok()) {
-      handler.on_bytes(realtime_now_us(), std::span<const char>(
-                                              reinterpret_cast<const char*>(buf_.data()), *r));
+      handler.on_bytes(realtime_now_us(),
+                       std::span<const char>(reinterpret_cast<const char*>(buf_.data()), *r));
       return Status::Ok();
     }
     if (r.status().code() == StatusCode::kDeadlineExceeded) return Status::Ok();
@@ -241,8 +241,8 @@ std::string_view to_string(SourceKind k) {
 std::unique_ptr<FrameSource> open_serial_source(const std::string& path, std::uint32_t baud,
                                                 bool wait, std::string& error) {
   if (!hal::posix::is_supported_baud(baud)) {
-    error = "unsupported baud rate " + std::to_string(baud) +
-            " (use 115200, 230400, 460800 or 921600)";
+    error =
+        "unsupported baud rate " + std::to_string(baud) + " (use 115200, 230400, 460800 or 921600)";
     return nullptr;
   }
   auto s = std::make_unique<SerialSource>(path, baud);
@@ -250,9 +250,8 @@ std::unique_ptr<FrameSource> open_serial_source(const std::string& path, std::ui
   return s;
 }
 
-std::unique_ptr<FrameSource> open_can_source(const std::string& interface,
-                                             std::uint16_t base_id, bool wait,
-                                             std::string& error) {
+std::unique_ptr<FrameSource> open_can_source(const std::string& interface, std::uint16_t base_id,
+                                             bool wait, std::string& error) {
   if (!proto::CanLayout{base_id}.validate().ok()) {
     error = "CAN base ID out of range (base + 5 must be <= 0x7FF)";
     return nullptr;

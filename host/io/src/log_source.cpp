@@ -95,6 +95,18 @@ class LogSource final : public FrameSource {
       }
       ++line_no_;
       if (line.empty() || line.front() == '#') {
+        if (kind_ == SourceKind::kRawLog && line.substr(0, kLinkDownTag.size()) == kLinkDownTag) {
+          const std::string_view rest = line.substr(kLinkDownTag.size());
+          const std::size_t sp = rest.find(' ');
+          std::int64_t t = 0;
+          if (parse_time_us(rest.substr(0, sp), t)) {
+            const std::string text(sp == std::string_view::npos ? std::string_view{}
+                                                                : rest.substr(sp + 1));
+            consumed_line();
+            handler.on_link(false, t, "recorded: " + text);
+            continue;
+          }
+        }
         consumed_line();
         continue;
       }

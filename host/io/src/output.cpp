@@ -170,8 +170,8 @@ Status RecordWriter::write(const AttitudeRecord& r) {
   }
   if (std::fwrite(line_.data(), 1, line_.size(), f_) != line_.size() ||
       (line_buffered_ && std::fflush(f_) != 0)) {
-    error_ = (path_ == "-" ? std::string("stdout") : path_) + ": write failed: " +
-             std::strerror(errno);
+    error_ =
+        (path_ == "-" ? std::string("stdout") : path_) + ": write failed: " + std::strerror(errno);
     return StatusCode::kDataLoss;
   }
   return Status::Ok();

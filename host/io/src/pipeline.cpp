@@ -229,9 +229,11 @@ void Pipeline::handle_sample(std::int64_t t_us, const RawSample& raw, bool has_c
   if (null_state_ == NullState::kCollecting) {
     if (!null_started_) {
       null_started_ = true;
-      null_start_us_ = t_us;
-      log("measuring the gyro null: keep the board still for " + std::to_string(cfg_.still_s) +
-          " s");
+      null_start_s_ = t_rel;
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "measuring the gyro null: keep the board still for %.1f s",
+                    cfg_.still_s);
+      log(buf);
     }
     ++stats_.null_samples;
     const auto st = null_est_.add(raw);
@@ -243,8 +245,11 @@ void Pipeline::handle_sample(std::int64_t t_us, const RawSample& raw, bool has_c
         std::snprintf(buf, sizeof buf, "gyro null measured: %.2f %.2f %.2f codes",
                       (*nq)[0] / 32768.0, (*nq)[1] / 32768.0, (*nq)[2] / 32768.0);
         log(buf);
+        return;  // this sample belonged to the still period; the next one is the first output
       }
     } else if (st != cal::GyroNullEstimator::State::kCollecting) {
+      // Report the first refusal and then at most one per second of board time.
+      const bool report = stats_.null_attempts_failed == 0 || t_rel - null_reported_s_ >= 1.0;
       ++stats_.null_attempts_failed;
       const auto s = null_est_.stats();
       char buf[200];
@@ -254,14 +259,21 @@ void Pipeline::handle_sample(std::int64_t t_us, const RawSample& raw, bool has_c
                     cal::to_string(st), static_cast<unsigned>(s.max_code[0] - s.min_code[0]),
                     static_cast<unsigned>(s.max_code[1] - s.min_code[1]),
                     static_cast<unsigned>(s.max_code[2] - s.min_code[2]));
-      log(buf);
+      if (report) {
+        null_reported_s_ = t_rel;
+        log(buf);
+      }
       null_est_.reset();
     }
     if (null_state_ == NullState::kCollecting && cfg_.still_timeout_s > 0.0 &&
-        static_cast<double>(t_us - null_start_us_) * 1e-6 >= cfg_.still_timeout_s) {
+        t_rel - null_start_s_ >= cfg_.still_timeout_s) {
       null_state_ = NullState::kNominal;
-      log("no still start-up within " + std::to_string(cfg_.still_timeout_s) +
-          " s: running with the nominal gyro null; every record is flagged null_nominal");
+      char buf[160];
+      std::snprintf(buf, sizeof buf,
+                    "no still start-up within %.1f s: running with the nominal gyro null; every "
+                    "record is flagged null_nominal",
+                    cfg_.still_timeout_s);
+      log(buf);
     }
     if (null_state_ == NullState::kCollecting) return;
   }
@@ -311,8 +323,7 @@ void Pipeline::handle_sample(std::int64_t t_us, const RawSample& raw, bool has_c
   record_.counter = n_;
   record_.q = {q.w(), q.x(), q.y(), q.z()};
   record_.euler_deg = {eul.x() * kRadToDeg, eul.y() * kRadToDeg, eul.z() * kRadToDeg};
-  record_.gyro_bias_radps = {e.gyro_bias_radps.x(), e.gyro_bias_radps.y(),
-                             e.gyro_bias_radps.z()};
+  record_.gyro_bias_radps = {e.gyro_bias_radps.x(), e.gyro_bias_radps.y(), e.gyro_bias_radps.z()};
   record_.attitude_std_deg = std::sqrt(std::max(0.0, e.attitude_cov_rad2.trace())) * kRadToDeg;
   record_.lost = pending_lost_;
   record_.flags = flags;

@@ -171,6 +171,20 @@ Status RawLogWriter::write(std::int64_t t_us, std::span<const char> bytes) {
   return Status::Ok();
 }
 
+Status RawLogWriter::write_link_down(std::int64_t t_us, std::string_view text) {
+  if (f_ == nullptr) return StatusCode::kFailedPrecondition;
+  line_.assign(kLinkDownTag);
+  append_time_us(t_us, line_);
+  line_.push_back(' ');
+  for (char c : text) line_.push_back(c == '\n' || c == '\r' ? ' ' : c);
+  line_.push_back('\n');
+  if (std::fwrite(line_.data(), 1, line_.size(), f_) != line_.size()) {
+    error_ = path_ + ": write failed: " + std::strerror(errno);
+    return StatusCode::kDataLoss;
+  }
+  return Status::Ok();
+}
+
 Status RawLogWriter::flush() {
   if (f_ != nullptr && std::fflush(f_) != 0) {
     error_ = path_ + ": write failed: " + std::strerror(errno);

@@ -60,8 +60,8 @@ std::unique_ptr<Session> Session::open(const SessionConfig& config, std::string&
     s->outputs_.udp = &s->udp_;
   }
   if (!config.record_path.empty()) {
-    const bool can = s->source_->kind() == SourceKind::kCan ||
-                     s->source_->kind() == SourceKind::kCandumpLog;
+    const bool can =
+        s->source_->kind() == SourceKind::kCan || s->source_->kind() == SourceKind::kCandumpLog;
     if (can) {
       s->candump_ = std::fopen(config.record_path.c_str(), "wb");
       if (s->candump_ == nullptr) {
@@ -130,7 +130,13 @@ void Session::on_can(std::int64_t t_us, const hal::CanFrame& frame, bool error_f
 }
 
 void Session::on_link(bool up, std::int64_t t_us, std::string_view message) {
-  if (!up) pipeline_.on_link_down(t_us);
+  if (!up) {
+    pipeline_.on_link_down(t_us);
+    if (raw_log_.is_open()) {
+      (void)raw_log_.write_link_down(t_us, message);
+      (void)raw_log_.flush();
+    }
+  }
   log(message);
 }
 
@@ -213,8 +219,9 @@ std::string Session::status_line() const {
   const auto& l = source_->link();
   const double elapsed = static_cast<double>(monotonic_us() - start_us_) * 1e-6;
   char head[160];
-  std::snprintf(head, sizeof head, "ahrs: %.0f s | samples %llu (paper %llu, checked %llu, can %llu)",
-                elapsed, static_cast<unsigned long long>(p.samples),
+  std::snprintf(head, sizeof head,
+                "ahrs: %.0f s | samples %llu (paper %llu, checked %llu, can %llu)", elapsed,
+                static_cast<unsigned long long>(p.samples),
                 static_cast<unsigned long long>(d.accepted_paper),
                 static_cast<unsigned long long>(d.accepted_checked),
                 static_cast<unsigned long long>(c.sets_completed));
@@ -273,12 +280,15 @@ std::string Session::summary() const {
   if (record_errors_ > 0) s += ", RECORDING ERRORS " + std::to_string(record_errors_);
   if (outputs_.write_errors > 0) s += ", OUTPUT ERRORS " + std::to_string(outputs_.write_errors);
   if (udp_.is_open() || udp_.sent() > 0)
-    s += ", udp sent " + std::to_string(udp_.sent()) + " (errors " + std::to_string(udp_.errors()) + ")";
+    s += ", udp sent " + std::to_string(udp_.sent()) + " (errors " + std::to_string(udp_.errors()) +
+         ")";
   if (l.log_malformed > 0) {
-    s += "\nahrs: " + std::to_string(l.log_malformed) + " malformed log lines skipped (first at line " +
-         std::to_string(l.log_first_bad_line) + ")";
+    s += "\nahrs: " + std::to_string(l.log_malformed) +
+         " malformed log lines skipped (first at line " + std::to_string(l.log_first_bad_line) +
+         ")";
   }
-  if (l.log_fd_frames > 0) s += "\nahrs: " + std::to_string(l.log_fd_frames) + " CAN FD lines skipped";
+  if (l.log_fd_frames > 0)
+    s += "\nahrs: " + std::to_string(l.log_fd_frames) + " CAN FD lines skipped";
   return s;
 }
 

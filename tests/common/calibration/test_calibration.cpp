@@ -142,8 +142,8 @@ TEST(CalibrationParams, RandomRangeChannelsMatchReference) {
 }
 
 TEST(CalibrationParams, GyroChannelMatchesReference) {
-  std::vector<std::uint32_t> sens = {1,         2,          3,          670'000,   2'000'000,
-                                     12'500'000, 666'667, 1'000'000'000, 0xFFFFFFFFu, 0x80000000u};
+  std::vector<std::uint32_t> sens = {
+      1, 2, 3, 670'000, 2'000'000, 12'500'000, 666'667, 1'000'000'000, 0xFFFFFFFFu, 0x80000000u};
   std::mt19937 rng(7);
   std::uniform_int_distribution<std::uint32_t> any(1, 0xFFFFFFFFu);
   for (int i = 0; i < 100000; ++i) sens.push_back(any(rng));
@@ -181,8 +181,7 @@ TEST(CalibrationParams, RejectsBadInputs) {
             StatusCode::kOutOfRange);  // g would not fit Q12.20
   EXPECT_EQ(compute_gyro_channel(0).status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(compute_gyro_channel(670000, -1).status().code(), StatusCode::kOutOfRange);
-  EXPECT_EQ(compute_gyro_channel(670000, kNullMaxQ15 + 1).status().code(),
-            StatusCode::kOutOfRange);
+  EXPECT_EQ(compute_gyro_channel(670000, kNullMaxQ15 + 1).status().code(), StatusCode::kOutOfRange);
   EXPECT_TRUE(compute_gyro_channel(670000, kNullMaxQ15).ok());
   EXPECT_TRUE(compute_gyro_channel(670000, 0).ok());
 }
@@ -246,7 +245,7 @@ TEST(CalibrationApply, AllCodesGyroChannelsWithinBound) {
     std::int32_t null_q15;
   };
   const G cases[] = {
-      {670'000, kNominalNullQ15},             // Murata ENC-03 class, 0.67 mV/(deg/s)
+      {670'000, kNominalNullQ15},           // Murata ENC-03 class, 0.67 mV/(deg/s)
       {12'500'000, (32768 << 15) + 12345},  // ADXRS150 class, fractional null
       {2'000'000, 0},                       // null at the lower rail
       {2'000'000, kNullMaxQ15},             // null at the upper rail
@@ -362,8 +361,7 @@ TEST(CalibrationSigns, PaperConventionToFrd) {
   in.accel_min = {24000, 24000, 24000};
   in.mag_max = {36000, 36000, 36000};
   in.mag_min = {30000, 30000, 30000};
-  in.gyro_null_q15 = std::array<std::int32_t, 3>{kNominalNullQ15, kNominalNullQ15,
-                                                 kNominalNullQ15};
+  in.gyro_null_q15 = std::array<std::int32_t, 3>{kNominalNullQ15, kNominalNullQ15, kNominalNullQ15};
   auto cal = compute_calibration(in);
   ASSERT_TRUE(cal.ok());
   // Level at rest: z down reads max -> f = (0, 0, -9.81).
@@ -456,11 +454,9 @@ TEST(CalibrationGolden, ParametersMatchExactRationalArithmetic) {
     int shift;
   };
   const G gyro[] = {
-      {1u, 1396263402, 15},          {3u, 1861684535, 17},
-      {670000u, 1092603203, 34},     {700000u, 2091554704, 35},
-      {12500000u, 1874033015, 39},   {666667u, 1098065670, 34},
-      {2000000u, 1464088293, 36},    {1000000000u, 1499226412, 45},
-      {4294967295u, 1396263402, 47},
+      {1u, 1396263402, 15},       {3u, 1861684535, 17},          {670000u, 1092603203, 34},
+      {700000u, 2091554704, 35},  {12500000u, 1874033015, 39},   {666667u, 1098065670, 34},
+      {2000000u, 1464088293, 36}, {1000000000u, 1499226412, 45}, {4294967295u, 1396263402, 47},
   };
   for (const auto& g : gyro) {
     auto p = compute_gyro_channel(g.s_nv);
@@ -473,7 +469,8 @@ TEST(CalibrationGolden, ParametersMatchExactRationalArithmetic) {
 std::uint32_t output_digest(const ChannelParams& p) {
   std::uint32_t crc = 0;
   for (std::uint32_t code = 0; code <= 0xFFFF; ++code) {
-    const auto v = static_cast<std::uint32_t>(apply_channel(p, static_cast<std::uint16_t>(code)).value);
+    const auto v =
+        static_cast<std::uint32_t>(apply_channel(p, static_cast<std::uint16_t>(code)).value);
     const std::uint8_t le[4] = {static_cast<std::uint8_t>(v), static_cast<std::uint8_t>(v >> 8),
                                 static_cast<std::uint8_t>(v >> 16),
                                 static_cast<std::uint8_t>(v >> 24)};

@@ -116,7 +116,8 @@ TEST(GyroNull, VibratingStartupRefusedByVariance) {
   EXPECT_NEAR(est.stats().variance_q8[0] / 256.0, 400.0, 0.01);
   // Same pattern, bound 400: accepted (the check is "greater than").
   GyroNullEstimator ok{config(100, 64, 400)};
-  for (int k = 0; k < 100; ++k) ok.add_gyro({static_cast<std::uint16_t>(k % 2 ? 32788 : 32748), 1, 2});
+  for (int k = 0; k < 100; ++k)
+    ok.add_gyro({static_cast<std::uint16_t>(k % 2 ? 32788 : 32748), 1, 2});
   EXPECT_EQ(ok.state(), State::kDone);
   EXPECT_EQ((*ok.null_q15())[0], 32768 << 15);
 }
@@ -129,7 +130,8 @@ TEST(GyroNull, SaturatedCodesRefused) {
       std::array<std::uint16_t, 3> c{32768, 32768, 32768};
       c[axis] = rail;
       EXPECT_EQ(est.add_gyro(c), State::kSaturated);
-      for (int k = 0; k < 10; ++k) EXPECT_EQ(est.add_gyro({32768, 32768, 32768}), State::kSaturated);
+      for (int k = 0; k < 10; ++k)
+        EXPECT_EQ(est.add_gyro({32768, 32768, 32768}), State::kSaturated);
       EXPECT_EQ(est.null_q15().status().code(), StatusCode::kOutOfRange);
     }
   }
@@ -162,6 +164,50 @@ TEST(GyroNull, SampleCountClampedAndLargestCountExact) {
   EXPECT_NEAR((*n)[0] / 32768.0, sum / GyroNullConfig::kMaxSamples, 1.0 / 65536);
   EXPECT_NEAR(big.stats().variance_q8[0] / 256.0, 32766.5 * 32766.5, 1.0);
   EXPECT_EQ((*n)[2], 65534 << 15);
+}
+
+// A constant-rate turn: the gyro reads a steady offset (it looks like a bias), but the
+// magnetometer (heading) and the accelerometer (tilt) move; the optional check catches it.
+TEST(GyroNull, ConstantRateTurnCaughtByAccelMagCheck) {
+  for (std::size_t moving : {0u, 1u, 2u, 6u, 7u, 8u}) {
+    GyroNullConfig c = config(100);
+    c.max_accel_mag_peak_to_peak_codes = 200;
+    GyroNullEstimator checked{c};
+    c.max_accel_mag_peak_to_peak_codes = 0;
+    GyroNullEstimator unchecked{c};
+    State s = State::kCollecting;
+    int k = 0;
+    for (; k < 100 && s == State::kCollecting; ++k) {
+      RawSample raw;
+      raw.codes = {32000, 32000, 40000, 33000, 32768, 32768, 30000, 33000, 33000};
+      raw.codes[moving] = static_cast<std::uint16_t>(raw.codes[moving] + 3 * k);  // a slow turn
+      s = checked.add(raw);
+      unchecked.add(raw);
+    }
+    EXPECT_EQ(s, State::kNotStill) << moving;
+    EXPECT_EQ(k, 68) << moving;  // 3 * 67 = 201 > 200
+    for (; k < 100; ++k) {
+      RawSample raw;
+      raw.codes = {32000, 32000, 40000, 33000, 32768, 32768, 30000, 33000, 33000};
+      unchecked.add(raw);
+    }
+    EXPECT_EQ(unchecked.state(), State::kDone) << moving;
+    EXPECT_EQ((*unchecked.null_q15())[0], 33000 << 15);
+  }
+  // A still board passes the check.
+  GyroNullConfig c = config(50);
+  c.max_accel_mag_peak_to_peak_codes = 10;
+  GyroNullEstimator est{c};
+  for (int k = 0; k < 50; ++k) {
+    RawSample raw;
+    raw.codes = {
+        32000, static_cast<std::uint16_t>(32000 + k % 5), 40000, 33000, 32768, 32768, 30000,
+        33000, static_cast<std::uint16_t>(33000 - k % 7)};
+    est.add(raw);
+  }
+  EXPECT_EQ(est.state(), State::kDone);
+  est.reset();
+  EXPECT_EQ(est.stats().count, 0u);
 }
 
 TEST(GyroNull, FeedsCalibration) {

@@ -336,7 +336,7 @@ TEST(Gpadc, CounterUnwrapper) {
   EXPECT_EQ(u.unwrap(5), 65541);      // repeated
   EXPECT_EQ(u.unwrap(3), 65539);      // late
   EXPECT_EQ(u.unwrap(65535), 65535);  // back across the wrap
-  for (std::int64_t i = 65536; i < 5 * 65536; i += 1000) {
+  for (std::int64_t i = 65536; i < std::int64_t{5} * 65536; i += 1000) {
     EXPECT_EQ(u.unwrap(static_cast<std::uint16_t>(i)), i);
   }
   CounterUnwrapper d;
@@ -379,7 +379,9 @@ TEST(Gpadc, SingleByteCorruptionNeverYieldsWrongCodes) {
   std::size_t checked = 0;
   for (const Message& m : msgs) {
     ASSERT_EQ(m.kind, MessageKind::kFrame);
-    while (next < sent.size() && !(sent[next] == m.frame.sample)) ++next;
+    while (next < sent.size() && !(sent[next] == m.frame.sample)) {
+      ++next;
+    }
     ASSERT_LT(next, sent.size()) << "decoder returned codes that were never sent";
     if (m.frame.form == FrameForm::kChecked) {
       EXPECT_TRUE(intact[next]);

@@ -262,3 +262,69 @@ TEST(SimConfig, FaultSpecs) {
 
 }  // namespace
 }  // namespace ahrs
+
+namespace ahrs {
+namespace {
+
+std::string write_temp(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + "/fw_sm_" + name;
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  std::fputs(text.c_str(), f);
+  std::fclose(f);
+  return path;
+}
+
+TEST(ScenarioFile, OverridesOnlyTheKeysGiven) {
+  const std::string path = write_temp("ok.toml", R"(
+scenario = "turn"
+seed = 42
+[turn]
+rate_dps = -20
+[field]
+dip_deg = 45
+[gyro]
+bias_dps = [1, 2, 3]
+noise_dps_per_sqrt_hz = 0
+[mounting]
+matrix = [[0, 1, 0], [1, 0, 0], [0, 0, -1]]
+)");
+  board::SimOptions opt;
+  std::string err;
+  ASSERT_TRUE(board::load_scenario_file(path, opt, err).ok()) << err;
+  EXPECT_EQ(opt.scenario.kind, hal::sim::ScenarioKind::kTurn);
+  EXPECT_EQ(opt.scenario.seed, 42u);
+  EXPECT_EQ(opt.scenario.turn_rate_dps, -20);
+  EXPECT_EQ(opt.scenario.turn_angle_deg, 360);  // untouched default
+  EXPECT_EQ(opt.scenario.field.dip_deg, 45);
+  EXPECT_EQ(opt.sensors.gyro.bias[2], 3);
+  EXPECT_EQ(opt.sensors.gyro.noise_density, 0);
+  EXPECT_EQ(opt.sensors.accel.sensitivity, 1.0);
+  EXPECT_EQ(opt.sensors.mounting[2][2], -1);
+  std::remove(path.c_str());
+}
+
+TEST(ScenarioFile, ErrorsNameTheProblem) {
+  const struct {
+    const char* text;
+    const char* needle;
+  } cases[] = {
+      {"scenario = \"moon\"\n", "moon"},
+      {"[cart]\nradius_m = \"big\"\n", "radius_m"},
+      {"[gyro]\nbias_dps = [1, 2]\n", "bias_dps"},
+      {"[mounting]\nmatrix = [[1, 1, 0], [0, 1, 0], [0, 0, 1]]\n", "signed permutation"},
+      {"[accel]\nsensitivity_v_per_g = -1\n", "sensitivity"},
+      {"this is not toml\n", "fw_sm_bad.toml:1"},
+  };
+  for (const auto& c : cases) {
+    const std::string path = write_temp("bad.toml", c.text);
+    board::SimOptions opt;
+    std::string err;
+    EXPECT_EQ(board::load_scenario_file(path, opt, err), Status(StatusCode::kInvalidArgument))
+        << c.text;
+    EXPECT_NE(err.find(c.needle), std::string::npos) << err;
+    std::remove(path.c_str());
+  }
+}
+
+}  // namespace
+}  // namespace ahrs

@@ -136,7 +136,8 @@ TEST(CalibrationFile, ErrorsNameTheKey) {
        "calibration.toml: version: unsupported schema version 2 (this program reads version 1)"},
       {"version = 1", "version = \"1\"", "calibration.toml: version: expected integer 1"},
       {"version = 1\n", "", "calibration.toml: version: missing"},
-      {"g_mps2 = 9.81", "g_mps2 = -9.81", "calibration.toml: g_mps2: expected a number 0 < g < 2048"},
+      {"g_mps2 = 9.81", "g_mps2 = -9.81",
+       "calibration.toml: g_mps2: expected a number 0 < g < 2048"},
       {"g_mps2 = 9.81", "g_mps2 = nan", "calibration.toml: g_mps2: expected a number"},
       {"mag_field_gauss = 0.6", "mag_field_gauss = \"0.6\"", "calibration.toml: mag_field_gauss:"},
       {"[mag]\nmax = [36000, 36500, 37000]\nmin = [30000, 29800, 28000]\n", "",
@@ -148,7 +149,8 @@ TEST(CalibrationFile, ErrorsNameTheKey) {
        "calibration.toml: gyro.sensitivity_mv_per_dps: missing"},
       {"null = [32768, 32770.5, 32760]", "null = [32768, 32770.5, 65536]",
        "calibration.toml: gyro.null[2]: expected a number 0..65535 (codes)"},
-      {"null = [32768, 32770.5, 32760]", "nul = [1, 2, 3]", "calibration.toml: gyro.nul: unknown key"},
+      {"null = [32768, 32770.5, 32760]", "nul = [1, 2, 3]",
+       "calibration.toml: gyro.nul: unknown key"},
       {"matrix = [[1,0,0],[0,-1,0],[0,0,-1]]", "matrix = [[1,0,0],[0,2,0],[0,0,-1]]",
        "calibration.toml: mounting.matrix[1][1]: expected integer -1, 0 or 1"},
       {"matrix = [[1,0,0],[0,-1,0],[0,0,-1]]", "matrix = [[1,0,0],[1,0,0],[0,0,-1]]",
@@ -160,8 +162,7 @@ TEST(CalibrationFile, ErrorsNameTheKey) {
        "min = [24000, 24300, 25000]\n[accel.correction]\nmatrix = [[1,0,0],[0,1,0],[0,0,1]]\n"
        "offset = [0, \"x\", 0]",
        "calibration.toml: accel.correction.offset[1]: expected a finite number"},
-      {"min = [24000, 24300, 25000]",
-       "min = [24000, 24300, 25000]\n[accel.correction]\nscale = 1",
+      {"min = [24000, 24300, 25000]", "min = [24000, 24300, 25000]\n[accel.correction]\nscale = 1",
        "calibration.toml: accel.correction.scale: unknown key"},
       {"[gyro]", "[gyro", "calibration.toml:10: TOML syntax error"},
   };
@@ -169,7 +170,8 @@ TEST(CalibrationFile, ErrorsNameTheKey) {
     const std::string text = replace(kGood, c.from, c.to);
     auto f = parse_calibration_toml(text);
     ASSERT_FALSE(f.ok()) << c.to;
-    EXPECT_EQ(f.error().rfind(c.expect, 0), 0u) << "got:      " << f.error() << "\nexpected: " << c.expect;
+    EXPECT_EQ(f.error().rfind(c.expect, 0), 0u)
+        << "got:      " << f.error() << "\nexpected: " << c.expect;
   }
 }
 

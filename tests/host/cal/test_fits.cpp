@@ -150,7 +150,8 @@ TEST(AccelSixPosition, EndToEndThroughFixedPointAndCorrection) {
     const Vector3d c = truth.codes(v);
     RawSample raw;
     raw.codes.fill(32768);
-    for (int i = 0; i < 3; ++i) raw.codes[static_cast<std::size_t>(i)] = static_cast<std::uint16_t>(std::lround(c[i]));
+    for (int i = 0; i < 3; ++i)
+      raw.codes[static_cast<std::size_t>(i)] = static_cast<std::uint16_t>(std::lround(c[i]));
     const Vector3d f_true = p * v;
     worst_with = std::max(worst_with, (vec(with->apply(raw).accel_mps2) - f_true).norm());
     worst_without = std::max(worst_without, (vec(without->apply(raw).accel_mps2) - f_true).norm());
@@ -258,7 +259,8 @@ TEST(MagEllipsoid, EndToEndHeadingField) {
     const Vector3d c = truth.codes(v);
     RawSample raw;
     raw.codes.fill(32768);
-    for (int i = 0; i < 3; ++i) raw.codes[static_cast<std::size_t>(6 + i)] = static_cast<std::uint16_t>(std::lround(c[i]));
+    for (int i = 0; i < 3; ++i)
+      raw.codes[static_cast<std::size_t>(6 + i)] = static_cast<std::uint16_t>(std::lround(c[i]));
     const Vector3d b_true = p * v;
     worst_with = std::max(worst_with, (vec(with->apply(raw).mag_gauss) - b_true).norm());
     worst_without = std::max(worst_without, (vec(without->apply(raw).mag_gauss) - b_true).norm());
@@ -294,7 +296,8 @@ TEST(StillSegments, FindsSixPositionsInARecording) {
     RawSample s;
     s.codes.fill(32768);
     for (int i = 0; i < 3; ++i) {
-      s.codes[static_cast<std::size_t>(i)] = static_cast<std::uint16_t>(std::lround(c[i] + noise(rng)));
+      s.codes[static_cast<std::size_t>(i)] =
+          static_cast<std::uint16_t>(std::lround(c[i] + noise(rng)));
     }
     rec.push_back(s);
   };
@@ -312,7 +315,8 @@ TEST(StillSegments, FindsSixPositionsInARecording) {
   ASSERT_EQ(segs.size(), 6u);
   std::vector<Vector3> means;
   for (std::size_t k = 0; k < 6; ++k) {
-    for (int i = 0; i < 3; ++i) EXPECT_NEAR(segs[k].mean[static_cast<std::size_t>(i)], expect[k][i], 0.6);
+    for (int i = 0; i < 3; ++i)
+      EXPECT_NEAR(segs[k].mean[static_cast<std::size_t>(i)], expect[k][i], 0.6);
     EXPECT_GE(segs[k].end - segs[k].begin, 300u);
     means.push_back({segs[k].mean[0], segs[k].mean[1], segs[k].mean[2]});
   }

@@ -41,9 +41,9 @@ class SensorSim {
   explicit SensorSim(SimConfig c = {}) : c_(c), rng_(c.seed) {}
 
   /// Gyro bias as a function of time (body, rad/s); default zero.
-  std::function<Eigen::Vector3d(double)> gyro_bias = [](double) { return Eigen::Vector3d::Zero(); };
+  std::function<Eigen::Vector3d(double)> gyro_bias = [](double) -> Eigen::Vector3d { return Eigen::Vector3d::Zero(); };
   /// Additional magnetic field in NED (a nearby magnet) as a function of time; default zero.
-  std::function<Eigen::Vector3d(double)> mag_disturbance_n = [](double) {
+  std::function<Eigen::Vector3d(double)> mag_disturbance_n = [](double) -> Eigen::Vector3d {
     return Eigen::Vector3d::Zero();
   };
 

@@ -53,13 +53,13 @@ TEST(Frames, GivenRandomAttitudes_ThenEnuConversionEqualsBroadFormulaAndRoundTri
     const Eigen::Quaterniond q_ned = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized();
     const Eigen::Quaterniond q_enu = ned_to_enu(q_ned);
     const Eigen::Quaterniond broad = c.inverse() * q_ned;  // README: [0,1/sqrt2,1/sqrt2,0]^-1 (x) q
-    EXPECT_NEAR(sim::angle_between(q_enu, broad), 0.0, 1e-9);
+    EXPECT_NEAR(sim::angle_between(q_enu, broad), 0.0, 1e-6);
     EXPECT_GE(q_enu.w(), 0.0);
     // A NED vector and its ENU image agree: v_enu = (v_e, v_n, -v_d).
     const Eigen::Vector3d v_b(u(rng), u(rng), u(rng));
     const Eigen::Vector3d v_n = q_ned * v_b, v_e = q_enu * v_b;
     EXPECT_NEAR((v_e - Eigen::Vector3d(v_n.y(), v_n.x(), -v_n.z())).norm(), 0.0, 1e-12);
-    EXPECT_NEAR(sim::angle_between(enu_to_ned(q_enu), q_ned), 0.0, 1e-9);
+    EXPECT_NEAR(sim::angle_between(enu_to_ned(q_enu), q_ned), 0.0, 1e-6);  // acos near 1
   }
 }
 

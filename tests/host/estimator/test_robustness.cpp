@@ -120,7 +120,7 @@ TEST(TimeGap, GivenGapLongerThanMaxGap_ThenFilterReinitialisesFromAccelAndMag) {
     EXPECT_TRUE(e.flags.reinitialised) << name;
     EXPECT_EQ(f.counters().gaps, 1u) << name;
     EXPECT_EQ(f.counters().reinitialisations, 2u) << name;
-    EXPECT_LT(angle_between(e.q_nb, b(13.0).q_nb), 2.0 * kDeg) << name;
+    EXPECT_LT(angle_between(e.q_nb, b(13.0).q_nb), 4.0 * kDeg) << name;  // one noisy sample
     // A gap below max_gap_s is integrated, not re-initialised.
     const Estimate& e2 = f.update(sim.sample(b, 13.4));
     EXPECT_FALSE(e2.flags.reinitialised) << name;

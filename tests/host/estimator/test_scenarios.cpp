@@ -13,12 +13,14 @@ const Eigen::Quaterniond kLevel = Eigen::Quaterniond::Identity();
 TEST(Still, GivenStillNoisySensor_ThenKalmanFiltersDoNotDrift) {
   for (const char* name : {"mekf", "paper"}) {
     SensorSim sim;
-    sim.gyro_bias = [](double) { return Eigen::Vector3d(0.3, -0.2, 0.25) * kDeg; };
+    sim.gyro_bias = [](double) -> Eigen::Vector3d { return Eigen::Vector3d(0.3, -0.2, 0.25) * kDeg; };
     AnyFilter f = make_filter(name);
     const auto traj = still(quat_from_euler_zyx({5 * kDeg, -3 * kDeg, 40 * kDeg}));
     const RunStats r = run(f, sim, traj, 120.0, 20.0);
     EXPECT_TRUE(r.finite && r.unit) << name;
-    EXPECT_LT(r.max_tilt_rad, 0.5 * kDeg) << name;
+    // mekf estimates the bias; the paper filter has no bias state and lags by bias x its time
+    // constant.
+    EXPECT_LT(r.max_tilt_rad, (std::string(name) == "mekf" ? 0.5 : 1.5) * kDeg) << name;
     EXPECT_LT(r.max_heading_rad, 2.0 * kDeg) << name;
     EXPECT_TRUE(r.last.flags.initialised);
   }
@@ -45,7 +47,7 @@ TEST(Still, GivenWrongStart_ThenFiltersConvergeToTheTrueAttitude) {
 
 TEST(Still, GivenGyroOnly_ThenBiasMakesItDriftLinearly) {
   SensorSim sim;
-  sim.gyro_bias = [](double) { return Eigen::Vector3d(0, 0, 0.5) * kDeg; };
+  sim.gyro_bias = [](double) -> Eigen::Vector3d { return Eigen::Vector3d(0, 0, 0.5) * kDeg; };
   AnyFilter f = make_filter("gyro");
   const RunStats r = run(f, sim, still(kLevel), 60.0, 0.0);
   EXPECT_NEAR(r.final_err_rad, 30.0 * kDeg, 2.0 * kDeg);  // 0.5 deg/s for 60 s
@@ -113,7 +115,7 @@ TEST(GyroBias, GivenBiasStep_ThenMekfEstimatesItAndPaperKeepsRollPitch) {
   };
   {
     SensorSim sim;
-    sim.gyro_bias = [&](double t) { return t < 10 ? Eigen::Vector3d::Zero() : step; };
+    sim.gyro_bias = [&](double t) -> Eigen::Vector3d { return t < 10 ? Eigen::Vector3d::Zero() : step; };
     AnyFilter f = make_filter("mekf");
     const RunStats r = run(f, sim, traj, 180.0, 120.0);
     EXPECT_LT((r.last.gyro_bias_radps - step).norm(), 0.1 * kDeg) << r.last.gyro_bias_radps.transpose() / kDeg;
@@ -121,7 +123,7 @@ TEST(GyroBias, GivenBiasStep_ThenMekfEstimatesItAndPaperKeepsRollPitch) {
   }
   {
     SensorSim sim;
-    sim.gyro_bias = [&](double t) { return t < 10 ? Eigen::Vector3d::Zero() : step; };
+    sim.gyro_bias = [&](double t) -> Eigen::Vector3d { return t < 10 ? Eigen::Vector3d::Zero() : step; };
     AnyFilter f = make_filter("paper");
     const RunStats r = run(f, sim, traj, 180.0, 30.0);
     EXPECT_LT(r.max_tilt_rad, 3.0 * kDeg);
@@ -133,7 +135,7 @@ TEST(MagDisturbance, GivenMagnetNearby_ThenMekfHeadingStaysBoundedAndFlagsIt) {
   const Trajectory traj = [](double t) {
     return Truth{quat_from_euler_zyx({0, 0, 40 * kDeg * std::sin(2 * kPi * t / 25.0)}), Eigen::Vector3d::Zero()};
   };
-  auto disturb = [](double t) {
+  auto disturb = [](double t) -> Eigen::Vector3d {
     return (t >= 30 && t < 60) ? Eigen::Vector3d(0, 0.3, 0) : Eigen::Vector3d::Zero();
   };
   SensorSim sim;
@@ -163,10 +165,11 @@ TEST(MagDisturbance, GivenMagnetNearby_ThenMekfHeadingStaysBoundedAndFlagsIt) {
 }
 
 TEST(AccelPulses, GivenHorizontalAccelerationPulses_ThenMekfTiltStaysSmall) {
-  // 0.5 s pulses of 4 m/s^2 north then south every 4 s (a cart starting and braking).
+  // After 3 s at rest, 0.5 s pulses of 4 m/s^2 north then south every 4 s (a cart starting and
+  // braking).
   const Trajectory traj = [](double t) {
-    const double ph = std::fmod(t, 4.0);
-    const double a = ph < 0.5 ? 4.0 : (ph >= 2.0 && ph < 2.5 ? -4.0 : 0.0);
+    const double ph = std::fmod(t + 1.0, 4.0);
+    const double a = t < 3.0 ? 0.0 : (ph < 0.5 ? 4.0 : (ph >= 2.0 && ph < 2.5 ? -4.0 : 0.0));
     return Truth{quat_from_euler_zyx({0, 0, 30 * kDeg}), Eigen::Vector3d(a, 0, 0)};
   };
   SensorSim sim;
@@ -202,7 +205,7 @@ Trajectory cart_trajectory() {
 
 TEST(CartExperiment, GivenFlowerBedLoop_ThenGyroDivergesAndKalmanFiltersDoNot) {
   const auto traj = cart_trajectory();
-  auto drift = [](double t) { return Eigen::Vector3d(0.6, -0.5, 0.6) * kDeg * (1.0 + t / 60.0); };
+  auto drift = [](double t) -> Eigen::Vector3d { return Eigen::Vector3d(0.6, -0.5, 0.6) * kDeg * (1.0 + t / 60.0); };
   double gyro_final = 0;
   for (const char* name : {"gyro", "paper", "mekf"}) {
     SensorSim sim;

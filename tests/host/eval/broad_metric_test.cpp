@@ -26,7 +26,8 @@ std::vector<Eigen::Quaterniond> random_attitudes(int n) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::vector<Eigen::Quaterniond> out;
   for (int i = 0; i < n; ++i) {
-    const double u1 = u(rng), u2 = u(rng) * 2 * std::numbers::pi, u3 = u(rng) * 2 * std::numbers::pi;
+    const double u1 = u(rng), u2 = u(rng) * 2 * std::numbers::pi,
+                 u3 = u(rng) * 2 * std::numbers::pi;
     out.emplace_back(std::sqrt(1 - u1) * std::sin(u2), std::sqrt(1 - u1) * std::cos(u2),
                      std::sqrt(u1) * std::sin(u3), std::sqrt(u1) * std::cos(u3));
   }

@@ -45,7 +45,8 @@ struct ReplayRow {
 };
 
 fs::path trial_path() {
-  return fs::path(AHRS_SOURCE_DIR) / ".." / "shared" / "data" / "broad" / (std::string(kTrial) + ".csv.gz");
+  return fs::path(AHRS_SOURCE_DIR) / ".." / "shared" / "data" / "broad" /
+         (std::string(kTrial) + ".csv.gz");
 }
 fs::path committed_path(std::string_view filter) {
   return fs::path(AHRS_SOURCE_DIR) / "tests" / "data" /
@@ -81,8 +82,9 @@ TEST_P(BroadReplay, MatchesCommittedOutput) {
   if (const char* update = std::getenv("AHRS_UPDATE_REPLAY"); update != nullptr && *update == '1') {
     std::FILE* out = std::fopen(committed.string().c_str(), "w");
     ASSERT_NE(out, nullptr) << committed;
-    std::fprintf(out, "# %s over BROAD %s (every %zu-th output row, sensor-to-ENU); "
-                      "rmse_deg total/heading/inclination = %.6f %.6f %.6f\n",
+    std::fprintf(out,
+                 "# %s over BROAD %s (every %zu-th output row, sensor-to-ENU); "
+                 "rmse_deg total/heading/inclination = %.6f %.6f %.6f\n",
                  filter.c_str(), kTrial, kEvery, score.rmse.total, score.rmse.heading,
                  score.rmse.inclination);
     std::fprintf(out, "t,qw,qx,qy,qz,gyro_bias_x,gyro_bias_y,gyro_bias_z\n");
@@ -101,8 +103,8 @@ TEST_P(BroadReplay, MatchesCommittedOutput) {
   std::getline(in, header);
   ASSERT_EQ(header, "t,qw,qx,qy,qz,gyro_bias_x,gyro_bias_y,gyro_bias_z") << kRegenerate;
   double rmse[3] = {0, 0, 0};
-  ASSERT_EQ(std::sscanf(comment.c_str() + comment.find("= ") + 2, "%lf %lf %lf", &rmse[0],
-                        &rmse[1], &rmse[2]),
+  ASSERT_EQ(std::sscanf(comment.c_str() + comment.find("= ") + 2, "%lf %lf %lf", &rmse[0], &rmse[1],
+                        &rmse[2]),
             3)
       << comment;
   std::vector<ReplayRow> then;
@@ -126,8 +128,9 @@ TEST_P(BroadReplay, MatchesCommittedOutput) {
     const double dot = std::abs(now[i].qw * then[i].qw + now[i].qx * then[i].qx +
                                 now[i].qy * then[i].qy + now[i].qz * then[i].qz);
     const double angle_deg = 2.0 * std::acos(std::min(1.0, dot)) * 180.0 / std::numbers::pi;
-    const double bias = std::max({std::abs(now[i].bx - then[i].bx), std::abs(now[i].by - then[i].by),
-                                  std::abs(now[i].bz - then[i].bz)});
+    const double bias =
+        std::max({std::abs(now[i].bx - then[i].bx), std::abs(now[i].by - then[i].by),
+                  std::abs(now[i].bz - then[i].bz)});
     if (angle_deg > worst_deg) {
       worst_deg = angle_deg;
       worst_at = i;
@@ -137,8 +140,9 @@ TEST_P(BroadReplay, MatchesCommittedOutput) {
   EXPECT_LE(worst_deg, kAngleTolDeg) << filter << ": attitude differs from the committed replay by "
                                      << worst_deg << " deg at t = " << now[worst_at].t << " s\n"
                                      << kRegenerate;
-  EXPECT_LE(worst_bias, kBiasTolRadps) << filter << ": gyro bias differs by " << worst_bias
-                                       << " rad/s\n" << kRegenerate;
+  EXPECT_LE(worst_bias, kBiasTolRadps)
+      << filter << ": gyro bias differs by " << worst_bias << " rad/s\n"
+      << kRegenerate;
   EXPECT_NEAR(score.rmse.total, rmse[0], kRmseTolDeg) << kRegenerate;
   EXPECT_NEAR(score.rmse.heading, rmse[1], kRmseTolDeg) << kRegenerate;
   EXPECT_NEAR(score.rmse.inclination, rmse[2], kRmseTolDeg) << kRegenerate;

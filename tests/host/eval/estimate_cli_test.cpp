@@ -136,7 +136,7 @@ TEST_F(EstimateCli, EveryFilterAndEnuFrameAndStdoutAndGzip) {
   const std::string in = still_file("in.csv.gz", 200);
   for (const char* filter : {"mekf", "paper", "gyro"}) {
     const ProcessResult r = ahrs(std::string("estimate --imu-csv ") + in + " --filter " + filter +
-                       " --frame enu --out - --quiet");
+                                 " --frame enu --out - --quiet");
     ASSERT_EQ(r.exit_code, 0) << filter << ": " << r.err;
     EXPECT_EQ(r.err, "");  // --quiet
     const std::vector<std::string> lines = lines_of(r.out);
@@ -156,7 +156,8 @@ TEST_F(EstimateCli, BadInputFailsWithFileAndLineAndLeavesNoOutput) {
     std::string expect;  // in stderr
   };
   const std::vector<Case> cases = {
-      {"missing.csv", "t,ax,ay,az,gx,gy\n0,0,0,-9.81,0,0\n", "missing.csv:1: missing column(s): gz"},
+      {"missing.csv", "t,ax,ay,az,gx,gy\n0,0,0,-9.81,0,0\n",
+       "missing.csv:1: missing column(s): gz"},
       {"text.csv", header + ok_row + "0.01,0,zero,-9.81,0,0,0,0.2,0,0.45\n",
        "text.csv:3: column 'ay' (field 3): 'zero' is not a number"},
       {"count.csv", header + ok_row + "0.01,0,0,-9.81,0,0,0,0.2,0\n",
@@ -174,23 +175,27 @@ TEST_F(EstimateCli, BadInputFailsWithFileAndLineAndLeavesNoOutput) {
     EXPECT_NE(r.err.find("ahrs estimate: error: "), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(out)) << c.name << ": a bad input must not leave an output file";
   }
-  const ProcessResult missing = ahrs("estimate --imu-csv " + path("nope.csv") + " --out " + path("o.csv"));
+  const ProcessResult missing =
+      ahrs("estimate --imu-csv " + path("nope.csv") + " --out " + path("o.csv"));
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find("nope.csv: cannot open"), std::string::npos) << missing.err;
 }
 
 TEST_F(EstimateCli, BadArgumentsFail) {
   const std::string in = still_file("in.csv", 10);
-  const ProcessResult filter = ahrs("estimate --imu-csv " + in + " --filter kalman --out " + path("o.csv"));
+  const ProcessResult filter =
+      ahrs("estimate --imu-csv " + in + " --filter kalman --out " + path("o.csv"));
   EXPECT_EQ(filter.exit_code, 2);
   EXPECT_NE(filter.err.find("unknown filter 'kalman'"), std::string::npos) << filter.err;
-  const ProcessResult frame = ahrs("estimate --imu-csv " + in + " --frame xyz --out " + path("o.csv"));
+  const ProcessResult frame =
+      ahrs("estimate --imu-csv " + in + " --frame xyz --out " + path("o.csv"));
   EXPECT_EQ(frame.exit_code, 2);
   EXPECT_NE(frame.err.find("'xyz' is not ned or enu"), std::string::npos) << frame.err;
   const ProcessResult no_out = ahrs("estimate --imu-csv " + in);
   EXPECT_NE(no_out.exit_code, 0);
   EXPECT_NE(no_out.err.find("--out"), std::string::npos) << no_out.err;
-  const ProcessResult bad_dir = ahrs("estimate --imu-csv " + in + " --out " + path("no/such/dir/o.csv"));
+  const ProcessResult bad_dir =
+      ahrs("estimate --imu-csv " + in + " --out " + path("no/such/dir/o.csv"));
   EXPECT_EQ(bad_dir.exit_code, 3);
   EXPECT_NE(bad_dir.err.find("cannot create"), std::string::npos) << bad_dir.err;
 }

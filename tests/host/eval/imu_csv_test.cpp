@@ -92,9 +92,8 @@ TEST_F(ImuCsvTest, SixAxisFileHasNoMag) {
 }
 
 TEST_F(ImuCsvTest, CrLfBlankLinesSpacesPlusSignsAndNoFinalNewline) {
-  const std::string path =
-      write("crlf.csv",
-            " t , ax,ay,az,gx,gy,gz\r\n\r\n0, +1 ,2e0,3,4,5,6\r\n\n1,1.5E-3,-2,3,4,5,6");
+  const std::string path = write(
+      "crlf.csv", " t , ax,ay,az,gx,gy,gz\r\n\r\n0, +1 ,2e0,3,4,5,6\r\n\n1,1.5E-3,-2,3,4,5,6");
   ImuCsvFile f;
   ASSERT_EQ(read_all(path, f), "");
   ASSERT_EQ(f.rows.size(), 2u);
@@ -193,8 +192,7 @@ TEST_F(ImuCsvTest, NonNumericFieldNamesLineColumnAndText) {
                                                  "1,1,2,3,4,abc,6,7,8,9\n");
   ImuCsvFile f;
   const std::string err = read_all(path, f);
-  EXPECT_NE(err.find(path + ":3: column 'gy' (field 6): 'abc' is not a number"),
-            std::string::npos)
+  EXPECT_NE(err.find(path + ":3: column 'gy' (field 6): 'abc' is not a number"), std::string::npos)
       << err;
   // Trailing garbage after a number is not a number either.
   ImuCsvFile g;
@@ -220,18 +218,17 @@ TEST_F(ImuCsvTest, WrongFieldCountNamesLine) {
 
 TEST_F(ImuCsvTest, NonIncreasingTimeNamesLine) {
   ImuCsvFile f;
-  const std::string equal = read_all(write("eq.csv", std::string(kHeader9) +
-                                                         "0,1,2,3,4,5,6,7,8,9\n"
-                                                         "0.5,1,2,3,4,5,6,7,8,9\n"
-                                                         "0.5,1,2,3,4,5,6,7,8,9\n"),
-                                     f);
-  EXPECT_NE(equal.find(":4: time 0.5 s does not increase (previous row: 0.5 s)"),
-            std::string::npos)
+  const std::string equal =
+      read_all(write("eq.csv", std::string(kHeader9) + "0,1,2,3,4,5,6,7,8,9\n"
+                                                       "0.5,1,2,3,4,5,6,7,8,9\n"
+                                                       "0.5,1,2,3,4,5,6,7,8,9\n"),
+               f);
+  EXPECT_NE(equal.find(":4: time 0.5 s does not increase (previous row: 0.5 s)"), std::string::npos)
       << equal;
-  const std::string back = read_all(write("back.csv", std::string(kHeader9) +
-                                                          "1,1,2,3,4,5,6,7,8,9\n"
-                                                          "0.25,1,2,3,4,5,6,7,8,9\n"),
-                                    f);
+  const std::string back =
+      read_all(write("back.csv", std::string(kHeader9) + "1,1,2,3,4,5,6,7,8,9\n"
+                                                         "0.25,1,2,3,4,5,6,7,8,9\n"),
+               f);
   EXPECT_NE(back.find(":3: time 0.25 s does not increase"), std::string::npos) << back;
 }
 
@@ -264,20 +261,18 @@ TEST_F(ImuCsvTest, NanAndEmptyRowsAreReturnedAndCounted) {
 
 TEST_F(ImuCsvTest, TimeCheckSkipsNanTimeButComparesWithLastFiniteTime) {
   ImuCsvFile f;
-  ASSERT_EQ(read_all(write("ok.csv", std::string(kHeader9) +
-                                         "0.1,1,2,3,4,5,6,7,8,9\n"
-                                         ",1,2,3,4,5,6,7,8,9\n"
-                                         "0.2,1,2,3,4,5,6,7,8,9\n"),
+  ASSERT_EQ(read_all(write("ok.csv", std::string(kHeader9) + "0.1,1,2,3,4,5,6,7,8,9\n"
+                                                             ",1,2,3,4,5,6,7,8,9\n"
+                                                             "0.2,1,2,3,4,5,6,7,8,9\n"),
                      f),
             "");
   EXPECT_EQ(f.rows.size(), 3u);
-  const std::string err = read_all(write("bad.csv", std::string(kHeader9) +
-                                                        "0.4,1,2,3,4,5,6,7,8,9\n"
+  const std::string err =
+      read_all(write("bad.csv", std::string(kHeader9) + "0.4,1,2,3,4,5,6,7,8,9\n"
                                                         "nan,1,2,3,4,5,6,7,8,9\n"
                                                         "0.35,1,2,3,4,5,6,7,8,9\n"),
-                                   f);
-  EXPECT_NE(err.find(":4: time 0.35 s does not increase (previous row: 0.4 s)"),
-            std::string::npos)
+               f);
+  EXPECT_NE(err.find(":4: time 0.35 s does not increase (previous row: 0.4 s)"), std::string::npos)
       << err;
 }
 
@@ -312,8 +307,8 @@ TEST_F(ImuCsvTest, EmptyAndMissingFiles) {
 TEST_F(ImuCsvTest, TruncatedGzipIsAnErrorNotASilentShortFile) {
   std::string text = kHeader9;
   for (int i = 0; i < 20000; ++i) {
-    text += std::to_string(i) + ",0.1,0.2,9.81,0.01,0.02,0.03," + std::to_string(i % 97) +
-            ",1,40\n";
+    text +=
+        std::to_string(i) + ",0.1,0.2,9.81,0.01,0.02,0.03," + std::to_string(i % 97) + ",1,40\n";
   }
   const std::string path = write_gz("trunc.csv.gz", text);
   fs::resize_file(path, fs::file_size(path) / 2);

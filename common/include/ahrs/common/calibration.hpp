@@ -113,8 +113,8 @@ constexpr int paper_sign(Sensor s) { return s == Sensor::kGyro ? 1 : -1; }
 
 /// Fixed-point parameters of one channel: v = ((code << 15) - null_q15) * scale_mant / 2^shift.
 struct ChannelParams {
-  std::int32_t null_q15 = kNominalNullQ15;  ///< Q16.15 code units, 0 .. kNullMaxQ15
-  std::int32_t scale_mant = kScaleMantMin;  ///< [2^30, 2^31), normalised
+  std::int32_t null_q15 = kNominalNullQ15;    ///< Q16.15 code units, 0 .. kNullMaxQ15
+  std::int32_t scale_mant = kScaleMantMin;    ///< [2^30, 2^31), normalised
   std::uint8_t scale_shift = kScaleShiftMax;  ///< 1 .. 62
 
   /// ok, or kOutOfRange when a field lies outside the ranges above.
@@ -155,10 +155,10 @@ struct Calibration {
 struct CalibrationInput {
   std::uint32_t gravity_umps2 = kDefaultGravityUmps2;  ///< g of eq. (3), um/s^2, 1 .. 2048e6-1
   std::uint32_t field_ugauss = kDefaultFieldUgauss;    ///< assumed field, micro-gauss
-  std::array<std::uint16_t, 3> accel_max{};  ///< codes, axis pointing down
-  std::array<std::uint16_t, 3> accel_min{};  ///< codes, axis pointing up
-  std::array<std::uint16_t, 3> mag_max{};    ///< codes, axis pointing south
-  std::array<std::uint16_t, 3> mag_min{};    ///< codes, axis pointing north
+  std::array<std::uint16_t, 3> accel_max{};            ///< codes, axis pointing down
+  std::array<std::uint16_t, 3> accel_min{};            ///< codes, axis pointing up
+  std::array<std::uint16_t, 3> mag_max{};              ///< codes, axis pointing south
+  std::array<std::uint16_t, 3> mag_min{};              ///< codes, axis pointing north
   /// Nominal gyro sensitivity S in nV/(deg/s) (1 mV/(deg/s) = 1000000), > 0.
   std::array<std::uint32_t, 3> gyro_sensitivity_nv_per_dps{};
   /// Gyro nulls, Q16.15 codes; nullopt = measure at start-up.
@@ -248,10 +248,16 @@ constexpr PhysicalSample to_physical(const CalibratedSample& s) {
 struct GyroNullConfig {
   /// Samples to average (1 .. kMaxSamples). At 100 Hz the default is 2 s.
   std::uint32_t samples = 200;
-  /// Largest accepted peak-to-peak spread per axis, codes.
-  std::uint16_t max_peak_to_peak_codes = 64;
-  /// Largest accepted variance per axis, codes^2.
-  std::uint32_t max_variance_codes2 = 100;
+  /// Largest accepted peak-to-peak spread per gyro axis, codes. The default (with the variance
+  /// bound) suits the simulated board's 12.5 mV/(deg/s) gyro: 500 codes = 3 deg/s.
+  std::uint16_t max_peak_to_peak_codes = 500;
+  /// Largest accepted variance per gyro axis, codes^2 (4000: std 63 codes = 0.39 deg/s there).
+  std::uint32_t max_variance_codes2 = 4000;
+  /// Largest accepted peak-to-peak spread per accelerometer and magnetometer axis, codes, when
+  /// fed whole sample sets (add(RawSample)); 0 = not checked. A rotation at a constant rate
+  /// looks like a gyro bias to the gyro alone; it tilts the accelerometer or turns the
+  /// magnetometer, which this check sees.
+  std::uint16_t max_accel_mag_peak_to_peak_codes = 0;
 
   static constexpr std::uint32_t kMaxSamples = 32768;
 };
@@ -265,7 +271,9 @@ struct GyroNullConfig {
 ///
 /// Refuses (sticky until reset()) when any gyro code is at a rail (0 or 65535: kSaturated) and,
 /// when the sample count is complete, when any axis' peak-to-peak or variance exceeds the
-/// configured bound (kNotStill). Peak-to-peak is also checked on every sample, so a start-up
+/// configured bound (kNotStill); with max_accel_mag_peak_to_peak_codes set, also when an
+/// accelerometer or magnetometer axis spreads more than that (kNotStill). Peak-to-peak is
+/// checked on every sample, so a start-up
 /// that moves is refused as soon as the spread exceeds the bound.
 class GyroNullEstimator {
  public:
@@ -304,6 +312,8 @@ class GyroNullEstimator {
   std::array<std::uint16_t, 3> first_{};
   std::array<std::uint16_t, 3> min_{};
   std::array<std::uint16_t, 3> max_{};
+  std::array<std::uint16_t, 6> other_min_{};  ///< accel xyz, mag xyz
+  std::array<std::uint16_t, 6> other_max_{};
   std::array<std::int64_t, 3> sum_{};     ///< sum of (code - first)
   std::array<std::uint64_t, 3> sumsq_{};  ///< sum of (code - first)^2
 };
@@ -507,8 +517,7 @@ constexpr CalibratedSample calibrate(const Calibration& cal, const RawSample& ra
         // The saturation bound is symmetric, so the negation is exact.
         out.value[3 * k + i] = (e * sign > 0) ? v[j].value : -v[j].value;
         if (v[j].saturated) {
-          out.saturated_mask =
-              static_cast<std::uint16_t>(out.saturated_mask | (1u << (3 * k + i)));
+          out.saturated_mask = static_cast<std::uint16_t>(out.saturated_mask | (1u << (3 * k + i)));
         }
       }
     }

@@ -62,7 +62,7 @@ Status BoardSim::setup(std::string& error) {
   if (!opt_.out.empty()) {
     if (opt_.out == "pty") {
       auto pty = std::make_unique<hal::posix::PtyMaster>();
-      if (Status s = pty->open(/*hold_slave_open=*/false); !s.ok()) {
+      if (Status s = pty->open(/*hold_slave_open=*/opt_.pty_hold); !s.ok()) {
         error = "cannot create a pty: " + pty->error_text();
         return s;
       }
@@ -180,7 +180,7 @@ void BoardSim::apply_fault(double t_s) {
 }
 
 bool BoardSim::pty_peer_gone() {
-  if (pty_ == nullptr) return false;
+  if (pty_ == nullptr || opt_.pty_hold) return false;
   pollfd p{pty_->fd(), 0, 0};
   if (::poll(&p, 1, 0) < 0) return false;
   const bool hup = (p.revents & POLLHUP) != 0;  // no slave open

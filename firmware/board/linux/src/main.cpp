@@ -3,7 +3,7 @@
 //   --scenario still|turn|cart  --scenario-file FILE  --rate HZ  --form checked|paper
 //   --baud N  --out pty|stdout|FILE|TTY  --can IFACE  --can-base-id 0xNNN  --duration S
 //   --fast  --seed N  --truth FILE  --write-calibration FILE
-// plus --flash FILE, --cal-in-flash, --fault SPEC, --no-status.
+// plus --flash FILE, --cal-in-flash, --fault SPEC, --no-status, --pty-hold.
 #include <CLI/CLI.hpp>
 
 #include <csignal>
@@ -75,6 +75,8 @@ int main(int argc, char** argv) {
                  "inject an ADC fault: dead:CH | saturated:CH | miso-low:CHIP | miso-high:CHIP "
                  "| miso-float:CHIP, optionally @SECONDS");
   cli.add_flag("--no-status", no_status, "no $GPSTS status sentences on the UART");
+  cli.add_flag("--pty-hold", opt.pty_hold,
+               "keep the pty open across peers (do not exit when the reader closes it)");
   CLI11_PARSE(cli, argc, argv);
 
   ahrs::hal::sim::parse_scenario_kind(scenario.c_str(), opt.scenario.kind);

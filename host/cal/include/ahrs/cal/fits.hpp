@@ -63,9 +63,9 @@ std::vector<StillSegment> find_still_segments(const std::vector<RawSample>& samp
 // Accelerometer.
 
 struct AccelPosition {
-  Vector3 codes{};      ///< averaged accel codes of one still position
-  int axis = -1;        ///< 0..2: the axis along gravity (filled by label_positions)
-  bool down = false;    ///< true: that axis points down (the paper's max)
+  Vector3 codes{};    ///< averaged accel codes of one still position
+  int axis = -1;      ///< 0..2: the axis along gravity (filled by label_positions)
+  bool down = false;  ///< true: that axis points down (the paper's max)
 };
 
 /// Labels each position by its dominant axis and direction. Error when a position is not within
@@ -82,7 +82,7 @@ Expected<AffineModel> fit_accel_six_position(const std::vector<AccelPosition>& p
 // Magnetometer.
 
 struct EllipsoidFitConfig {
-  double field_gauss = 0.6;       ///< |v| after calibration
+  double field_gauss = 0.6;  ///< |v| after calibration
   std::size_t min_points = 50;
   int gauss_newton_iterations = 20;
 };

@@ -163,6 +163,8 @@ class MekfFilter {
   Eigen::Vector3d gyro_lp_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d acc_lp_ = Eigen::Vector3d::Zero();
   double rest_time_s_ = 0.0;
+  Eigen::Vector3d rest_anchor_ = Eigen::Vector3d::Zero();  // gyro_lp_ when the rest candidate began
+  double time_since_init_s_ = 0.0;
   // Magnetic reference (norm and dip) and disturbance state.
   double mag_ref_norm_ = 0.0;
   double mag_ref_dip_rad_ = 0.0;

@@ -88,6 +88,8 @@ struct FilterConfig {
                                     ///< per sqrt(s)): the tilt variance grows by (this |w|)^2 dt
   double gyro_bias_rw_radps2_rthz = 5e-6;  ///< bias random walk, rad/s^2/sqrt(Hz)
   double gyro_bias_init_std_radps = 0.02;  ///< initial bias uncertainty (1 sigma), rad/s
+  double accel_bias_gain = 0.1;   ///< scale of the accelerometer update's gain on the bias (the
+                                  ///< low-passed measurement lags; a full gain oscillates)
   double accel_std_mps2 = 0.25;   ///< noise of the low-passed NED specific force, m/s^2
   double accel_lp_tau_s = 1.5;   ///< time constant of the NED-frame accelerometer low-pass, s (the
                                  ///< mean of a bounded motion's acceleration is zero)
@@ -101,7 +103,13 @@ struct FilterConfig {
   double mag_ref_tau_s = 30;         ///< time constant of the slow reference (norm, dip) tracking
   double update_period_s = 0.01;     ///< measurement updates run at this period (samples between
                                      ///< are averaged in the NED frame); 0: every sample
-  double rest_gyro_th_radps = 0.035;  ///< rest: gyro deviation from its low-pass below this (2 deg/s)
+  double rest_gyro_th_radps = 0.035;  ///< rest: gyro deviation from its low-pass, and low-passed
+                                      ///< rate minus bias estimate, below this (2 deg/s)
+  double rest_rate_th_radps = 0.0035;  ///< rest: the low-passed rate stays within this of its value
+                                       ///< at the start of the rest (0.2 deg/s): a slow swing's
+                                       ///< turning point is not a rest
+  double mag_init_time_s = 5.0;       ///< after (re)initialisation the magnetic reference is learned
+                                      ///< afresh for this long (every field accepted)
   double rest_accel_th_mps2 = 0.5;    ///< rest: accelerometer deviation from its low-pass below this
   double rest_min_time_s = 1.5;       ///< rest declared after the conditions hold this long
   double rest_bias_std_radps = 0.002;  ///< noise of the "rate is zero" bias measurement at rest

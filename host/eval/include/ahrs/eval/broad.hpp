@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "ahrs/common/status.hpp"
-#include "ahrs/eval/broad_metric.hpp"
 #include "ahrs/estimator/types.hpp"
+#include "ahrs/eval/broad_metric.hpp"
 #include "ahrs/io/imu_csv.hpp"
 
 namespace ahrs::eval {
@@ -45,10 +45,10 @@ Status load_broad_trial(const std::string& path, BroadTrial& out, std::string& e
 struct TrialScore {
   std::string trial;
   std::string filter;
-  RmseDeg rmse;                  ///< over valid rows with finite truth and a finite estimate
-  std::size_t valid_rows = 0;    ///< rows with valid = 1 and finite ground truth
-  std::size_t missing_est = 0;   ///< of those, rows without an estimate (counted as refused)
-  std::size_t rows = 0;          ///< all rows
+  RmseDeg rmse;                 ///< over valid rows with finite truth and a finite estimate
+  std::size_t valid_rows = 0;   ///< rows with valid = 1 and finite ground truth
+  std::size_t missing_est = 0;  ///< of those, rows without an estimate (counted as refused)
+  std::size_t rows = 0;         ///< all rows
 };
 
 /// Runs filter `filter_name` (NED internally, converted to ENU) over `trial` and scores it.

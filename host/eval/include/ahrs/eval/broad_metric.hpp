@@ -1,4 +1,5 @@
-// BROAD's orientation error metric (Laidig et al., Data 6(7):72, 2021; ../shared/data/broad/README).
+// BROAD's orientation error metric (Laidig et al., Data 6(7):72, 2021;
+// ../shared/data/broad/README).
 //
 // For an estimate q_est and ground truth q_gt, both sensor-to-ENU (scalar first, Hamilton):
 //   q_diff      = q_est (x) q_gt^-1          error expressed in the earth (ENU) frame

@@ -28,10 +28,10 @@ bool parse_nav_frame(std::string_view s, NavFrame& out);
 
 /// One output row.
 struct AttitudeRow {
-  double t_s = 0.0;                                          ///< the input row's t
-  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();     ///< sensor -> nav frame, w >= 0
-  Eigen::Vector3d euler_deg = Eigen::Vector3d::Zero();       ///< roll, pitch, yaw (ZYX) of q, deg
-  Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero(); ///< body frame
+  double t_s = 0.0;                                           ///< the input row's t
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();      ///< sensor -> nav frame, w >= 0
+  Eigen::Vector3d euler_deg = Eigen::Vector3d::Zero();        ///< roll, pitch, yaw (ZYX) of q, deg
+  Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();  ///< body frame
   double attitude_std_deg = 0.0;  ///< sqrt(trace) of the attitude error covariance, deg
   est::Flags flags;               ///< of the last sample fed
   bool used = false;              ///< this input row was fed to the filter and accepted
@@ -40,10 +40,10 @@ struct AttitudeRow {
 
 /// Counters of one run.
 struct RunStats {
-  std::size_t rows = 0;            ///< input rows = output rows
-  std::size_t skipped_rows = 0;    ///< non-finite rows, not fed
-  std::size_t rejected_rows = 0;   ///< fed but refused by the filter
-  std::size_t mag_missing_rows = 0;///< fed as 6-axis because the mag fields were not finite
+  std::size_t rows = 0;              ///< input rows = output rows
+  std::size_t skipped_rows = 0;      ///< non-finite rows, not fed
+  std::size_t rejected_rows = 0;     ///< fed but refused by the filter
+  std::size_t mag_missing_rows = 0;  ///< fed as 6-axis because the mag fields were not finite
 };
 
 /// Feeds rows one at a time to a filter and produces the output row for each.

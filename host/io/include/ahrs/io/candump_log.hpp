@@ -26,10 +26,10 @@ inline constexpr std::uint32_t kCanErrFlag = 0x20000000u;
 
 /// One candump log line.
 struct CandumpRecord {
-  std::int64_t t_us = 0;       ///< receive time, microseconds since the epoch
-  std::string interface;       ///< e.g. "vcan0"
-  hal::CanFrame frame;         ///< data or remote frame (for an error frame: id = class bits)
-  bool error_frame = false;    ///< CAN_ERR_FLAG was set
+  std::int64_t t_us = 0;     ///< receive time, microseconds since the epoch
+  std::string interface;     ///< e.g. "vcan0"
+  hal::CanFrame frame;       ///< data or remote frame (for an error frame: id = class bits)
+  bool error_frame = false;  ///< CAN_ERR_FLAG was set
 };
 
 enum class CandumpParse { kOk, kFd, kMalformed };
@@ -38,7 +38,7 @@ enum class CandumpParse { kOk, kFd, kMalformed };
 CandumpParse parse_candump_line(std::string_view line, CandumpRecord& out);
 
 /// Appends the log line for a frame (with "\n").
-void format_candump_line(std::int64_t t_us, std::string_view interface,
-                         const hal::CanFrame& frame, bool error_frame, std::string& out);
+void format_candump_line(std::int64_t t_us, std::string_view interface, const hal::CanFrame& frame,
+                         bool error_frame, std::string& out);
 
 }  // namespace ahrs::io

@@ -17,8 +17,8 @@
 //   file = "calibration.toml"      # relative paths are relative to this file's folder
 //   still_s = 2.0                  # start-up still period for the gyro null (no gyro.null)
 //   still_timeout_s = 10.0         # then run with the nominal null, flagged (<= 0: wait)
-//   still_max_p2p_codes = 64       # stillness bounds per gyro axis
-//   still_max_variance_codes2 = 100
+//   still_max_p2p_codes = 500      # stillness bounds per gyro axis (codes, codes^2)
+//   still_max_variance_codes2 = 4000
 //
 //   [filter]
 //   name = "mekf"                  # mekf | paper | gyro
@@ -63,8 +63,8 @@ struct RunOptions {
   std::string calibration_file;
   double still_s = 2.0;
   double still_timeout_s = 10.0;
-  std::uint16_t still_max_p2p_codes = 64;
-  std::uint32_t still_max_variance_codes2 = 100;
+  std::uint16_t still_max_p2p_codes = 500;
+  std::uint32_t still_max_variance_codes2 = 4000;
   // [filter]
   std::string filter = "mekf";
   NavFrame frame = NavFrame::kNed;

@@ -43,21 +43,21 @@ namespace ahrs::io {
 
 /// One row of an IMU CSV file.
 struct ImuCsvRow {
-  double t_s = 0.0;                          ///< sample time
-  std::array<double, 3> accel_mps2{};        ///< specific force, sensor frame
-  std::array<double, 3> gyro_radps{};        ///< angular rate, sensor frame
-  std::array<double, 3> mag{};               ///< magnetic field, sensor frame, file's unit
-  bool has_mag = false;                      ///< file has mag columns and this row's are finite
-  bool finite = false;                       ///< t, accel and gyro are all finite numbers
-  std::vector<double> extra;                 ///< requested extra columns, NaN where empty
-  std::size_t line = 0;                      ///< 1-based line number in the file
+  double t_s = 0.0;                    ///< sample time
+  std::array<double, 3> accel_mps2{};  ///< specific force, sensor frame
+  std::array<double, 3> gyro_radps{};  ///< angular rate, sensor frame
+  std::array<double, 3> mag{};         ///< magnetic field, sensor frame, file's unit
+  bool has_mag = false;                ///< file has mag columns and this row's are finite
+  bool finite = false;                 ///< t, accel and gyro are all finite numbers
+  std::vector<double> extra;           ///< requested extra columns, NaN where empty
+  std::size_t line = 0;                ///< 1-based line number in the file
 };
 
 /// Counters of one read.
 struct ImuCsvStats {
-  std::size_t rows = 0;             ///< data rows returned
-  std::size_t non_finite_rows = 0;  ///< rows with finite == false
-  std::size_t mag_missing_rows = 0; ///< finite rows whose magnetometer fields were not finite
+  std::size_t rows = 0;              ///< data rows returned
+  std::size_t non_finite_rows = 0;   ///< rows with finite == false
+  std::size_t mag_missing_rows = 0;  ///< finite rows whose magnetometer fields were not finite
 };
 
 /// Streaming reader. Typical use:

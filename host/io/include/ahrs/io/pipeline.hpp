@@ -46,39 +46,42 @@ struct PipelineConfig {
   /// Fixed-point calibration (+ optional host corrections); without a gyro null, the null is
   /// measured at start-up.
   cal::HostCalibration calibration{};
-  std::string filter = "mekf";     ///< est::AnyFilter::names()
+  std::string filter = "mekf";  ///< est::AnyFilter::names()
   est::FilterConfig filter_config{};
   NavFrame frame = NavFrame::kNed;
-  double rate_hz = 100.0;          ///< board sample rate until the board reports its own
-  bool adopt_board_rate = true;    ///< use the rate from the board's status message
-  proto::CanLayout can_layout{};   ///< CAN IDs (base 0x100 by default)
-  double still_s = 2.0;            ///< start-up still period for the gyro null, s
-  double still_timeout_s = 10.0;   ///< give up waiting for a still start-up after this long and
-                                   ///< run with the nominal null (flagged); <= 0: wait forever
-  std::uint16_t still_max_p2p_codes = 64;    ///< stillness: peak-to-peak per gyro axis, codes
-  std::uint32_t still_max_variance_codes2 = 100;  ///< stillness: variance per axis, codes^2
-  double paper_gap_s = 0.0;        ///< paper form: lag that counts as lost samples (0: auto,
-                                   ///< max(50 ms, 3.5 / rate))
+  double rate_hz = 100.0;         ///< board sample rate until the board reports its own
+  bool adopt_board_rate = true;   ///< use the rate from the board's status message
+  proto::CanLayout can_layout{};  ///< CAN IDs (base 0x100 by default)
+  double still_s = 2.0;           ///< start-up still period for the gyro null, s
+  double still_timeout_s = 10.0;  ///< give up waiting for a still start-up after this long and
+                                  ///< run with the nominal null (flagged); <= 0: wait forever
+  /// Stillness bounds per gyro axis over the still period (GyroNullEstimator). The defaults
+  /// pass the board's gyro noise (about 35 codes rms at 12.5 mV/(deg/s)) and refuse a rotation
+  /// of a few deg/s: 500 codes peak-to-peak is 3 deg/s, variance 4000 codes^2 is 63 codes rms.
+  std::uint16_t still_max_p2p_codes = 500;
+  std::uint32_t still_max_variance_codes2 = 4000;
+  double paper_gap_s = 0.0;  ///< paper form: lag that counts as lost samples (0: auto,
+                             ///< max(50 ms, 3.5 / rate))
 };
 
 /// Counters of the pipeline (decoder and reassembler counters are separate, see below).
 struct PipelineStats {
-  std::uint64_t samples = 0;          ///< sample sets decoded (all forms)
-  std::uint64_t records = 0;          ///< records sent to the outputs
-  std::uint64_t lost = 0;             ///< samples lost (counter steps, paper gaps)
-  std::uint64_t duplicates = 0;       ///< same counter twice in a row (dropped)
-  std::uint64_t late = 0;             ///< small backward counter step (dropped)
-  std::uint64_t counter_resets = 0;   ///< large backward step: the board restarted
-  std::uint64_t null_samples = 0;     ///< samples used for the start-up gyro null
+  std::uint64_t samples = 0;               ///< sample sets decoded (all forms)
+  std::uint64_t records = 0;               ///< records sent to the outputs
+  std::uint64_t lost = 0;                  ///< samples lost (counter steps, paper gaps)
+  std::uint64_t duplicates = 0;            ///< same counter twice in a row (dropped)
+  std::uint64_t late = 0;                  ///< small backward counter step (dropped)
+  std::uint64_t counter_resets = 0;        ///< large backward step: the board restarted
+  std::uint64_t null_samples = 0;          ///< samples used for the start-up gyro null
   std::uint64_t null_attempts_failed = 0;  ///< start-up periods refused (not still, saturated)
-  std::uint64_t railed = 0;           ///< samples with an ADC code at a rail
-  std::uint64_t saturated = 0;        ///< samples with a saturated calibrated value
-  std::uint64_t filter_rejected = 0;  ///< samples the filter refused
-  std::uint64_t can_error_frames = 0; ///< CAN controller error frames
-  std::uint64_t can_foreign = 0;      ///< CAN frames with other IDs (not ours)
-  std::uint64_t can_status_bad = 0;   ///< our status frames that did not unpack
-  std::uint64_t status_messages = 0;  ///< board status messages (UART sentence or CAN frame)
-  std::uint64_t link_down = 0;        ///< link losses reported by the source
+  std::uint64_t railed = 0;                ///< samples with an ADC code at a rail
+  std::uint64_t saturated = 0;             ///< samples with a saturated calibrated value
+  std::uint64_t filter_rejected = 0;       ///< samples the filter refused
+  std::uint64_t can_error_frames = 0;      ///< CAN controller error frames
+  std::uint64_t can_foreign = 0;           ///< CAN frames with other IDs (not ours)
+  std::uint64_t can_status_bad = 0;        ///< our status frames that did not unpack
+  std::uint64_t status_messages = 0;       ///< board status messages (UART sentence or CAN frame)
+  std::uint64_t link_down = 0;             ///< link losses reported by the source
 };
 
 /// State of the start-up gyro null.
@@ -136,7 +139,8 @@ class Pipeline {
   proto::CanReassembler reassembler_;
   cal::GyroNullEstimator null_est_;
   NullState null_state_ = NullState::kFromFile;
-  std::int64_t null_start_us_ = 0;
+  double null_start_s_ = 0.0;     // board time (relative) of the first null sample
+  double null_reported_s_ = 0.0;  // last "not still" report
   bool null_started_ = false;
   double rate_hz_ = 100.0;
   double paper_gap_s_ = 0.05;
@@ -144,13 +148,13 @@ class Pipeline {
   // Timing.
   bool have_time_ = false;
   std::uint16_t last_counter_ = 0;
-  std::uint64_t n_ = 0;            // unwrapped counter / sample index
-  std::uint64_t n_base_ = 0;       // n at t_base_
-  double t_base_s_ = 0.0;          // relative to origin_s_
-  double origin_s_ = 0.0;          // host time of the first sample, s since the epoch
+  std::uint64_t n_ = 0;       // unwrapped counter / sample index
+  std::uint64_t n_base_ = 0;  // n at t_base_
+  double t_base_s_ = 0.0;     // relative to origin_s_
+  double origin_s_ = 0.0;     // host time of the first sample, s since the epoch
   std::int64_t last_arrival_us_ = 0;
-  std::uint32_t late_run_ = 0;     // consecutive late frames
-  double sched_s_ = 0.0;           // paper form: schedule of the last frame (arrival domain)
+  std::uint32_t late_run_ = 0;  // consecutive late frames
+  double sched_s_ = 0.0;        // paper form: schedule of the last frame (arrival domain)
   std::uint32_t pending_lost_ = 0;
 
   std::optional<proto::BoardStatus> board_status_;

@@ -3,8 +3,10 @@
 // FORMAT (text, one read per line, UTF-8/ASCII, "\n" line ends):
 //
 //   # ahrs-raw-log v1 source=serial:/dev/ttyUSB0 baud=115200
-//   1699999999.123456 $GPADC,0x7C9B,0x9298,0x748C,0x778F,0x298A,0x791B,0x6E48,0x7F50,0x9101,0x002A,N*4E\r\n
-//   1699999999.133421 $GPADC,0x7C9C,0x9298,0x748C,0x778F,0x298A,0x791B,0x6E48,0x7F50,0x9101,0x002B,N*4F\r\n
+//   1699999999.123456
+//   $GPADC,0x7C9B,0x9298,0x748C,0x778F,0x298A,0x791B,0x6E48,0x7F50,0x9101,0x002A,N*4E\r\n
+//   1699999999.133421
+//   $GPADC,0x7C9C,0x9298,0x748C,0x778F,0x298A,0x791B,0x6E48,0x7F50,0x9101,0x002B,N*4F\r\n
 //
 //  - line 1: "# ahrs-raw-log v1" then free-form key=value notes about the source;
 //    further lines starting with '#' are comments;
@@ -14,7 +16,9 @@
 //      TAB as "\t"; space and every other byte as "\xHH" (two upper-case hex digits).
 //    So a line holds no literal space or control character after the separator, editors cannot
 //    alter it, and `grep GPADC` works on it.
-//  - a chunk longer than kMaxChunkBytes is split over several lines with the same time.
+//  - a chunk longer than kMaxChunkBytes is split over several lines with the same time;
+//  - "#link-down S.UUUUUU <text>" marks where the live link was lost (device gone), so that a
+//    replay resets the frame decoder at the same point as the live run did.
 //
 // The reader accepts exactly this; a malformed line (bad time, bad escape, missing separator) is
 // counted with its line number and skipped; a final line without "\n" (a log cut short) is parsed
@@ -34,6 +38,7 @@
 namespace ahrs::io {
 
 inline constexpr std::string_view kRawLogMagic = "# ahrs-raw-log v1";
+inline constexpr std::string_view kLinkDownTag = "#link-down ";
 /// Longest chunk written on one line (bytes before escaping).
 inline constexpr std::size_t kMaxChunkBytes = 4096;
 
@@ -72,6 +77,8 @@ class RawLogWriter {
   Status open(const std::string& path, std::string_view source_note);
   /// Appends one received chunk.
   Status write(std::int64_t t_us, std::span<const char> bytes);
+  /// Appends a "#link-down" line (newlines in `text` become spaces).
+  Status write_link_down(std::int64_t t_us, std::string_view text);
   Status flush();
   void close();
   [[nodiscard]] bool is_open() const { return f_ != nullptr; }

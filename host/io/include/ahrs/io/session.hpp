@@ -43,14 +43,14 @@ struct SessionConfig {
   bool wait_for_device = false;  ///< start even when the device/interface is not there yet
   LogOptions log;                ///< replay pacing
   PipelineConfig pipeline;
-  std::string out_path;          ///< "-" stdout, a file, or "" (no record output)
+  std::string out_path;  ///< "-" stdout, a file, or "" (no record output)
   OutputFormat out_format = OutputFormat::kCsv;
-  bool line_buffered = true;     ///< flush the output after every record (live)
-  std::string udp_target;        ///< "" none; "HOST:PORT" / ":PORT" / "PORT"
+  bool line_buffered = true;  ///< flush the output after every record (live)
+  std::string udp_target;     ///< "" none; "HOST:PORT" / ":PORT" / "PORT"
   UdpFormat udp_format = UdpFormat::kBinary;
-  std::string record_path;       ///< "" none: raw log (serial) or candump log (CAN)
+  std::string record_path;         ///< "" none: raw log (serial) or candump log (CAN)
   double status_interval_s = 5.0;  ///< status line period on stderr (<= 0: never)
-  double duration_s = 0.0;       ///< run() stops after this long (<= 0: until the end / stopped)
+  double duration_s = 0.0;         ///< run() stops after this long (<= 0: until the end / stopped)
 };
 
 /// Snapshot counters for the status line and the API.

@@ -45,14 +45,14 @@ class ChunkHandler {
 /// Link health of a live source.
 struct LinkStats {
   bool up = true;
-  std::uint64_t disconnects = 0;  ///< device/interface losses
-  std::uint64_t reconnects = 0;   ///< recoveries
-  double outage_s = 0.0;          ///< total time without link, s (closed outages)
-  std::uint64_t can_kernel_drops = 0;   ///< SO_RXQ_OVFL (CAN)
-  std::uint64_t can_bad_size = 0;       ///< reads not of CAN_MTU bytes (CAN)
-  std::uint64_t log_malformed = 0;      ///< malformed log lines (logs)
-  std::uint64_t log_fd_frames = 0;      ///< CAN FD lines skipped (candump logs)
-  std::uint64_t log_first_bad_line = 0; ///< line number of the first malformed line
+  std::uint64_t disconnects = 0;         ///< device/interface losses
+  std::uint64_t reconnects = 0;          ///< recoveries
+  double outage_s = 0.0;                 ///< total time without link, s (closed outages)
+  std::uint64_t can_kernel_drops = 0;    ///< SO_RXQ_OVFL (CAN)
+  std::uint64_t can_bad_size = 0;        ///< reads not of CAN_MTU bytes (CAN)
+  std::uint64_t log_malformed = 0;       ///< malformed log lines (logs)
+  std::uint64_t log_fd_frames = 0;       ///< CAN FD lines skipped (candump logs)
+  std::uint64_t log_first_bad_line = 0;  ///< line number of the first malformed line
   std::string last_error;
 };
 
@@ -85,14 +85,13 @@ std::unique_ptr<FrameSource> open_serial_source(const std::string& path, std::ui
 
 /// Opens a SocketCAN interface with filters for IDs base .. base + 5. A missing interface is an
 /// error unless `wait`.
-std::unique_ptr<FrameSource> open_can_source(const std::string& interface,
-                                             std::uint16_t base_id, bool wait,
-                                             std::string& error);
+std::unique_ptr<FrameSource> open_can_source(const std::string& interface, std::uint16_t base_id,
+                                             bool wait, std::string& error);
 
 /// Options of a log source.
 struct LogOptions {
-  bool realtime = false;  ///< pace by the recorded receive times
-  double speed = 1.0;     ///< with realtime: time scale (2 = twice as fast)
+  bool realtime = false;          ///< pace by the recorded receive times
+  double speed = 1.0;             ///< with realtime: time scale (2 = twice as fast)
   std::string candump_interface;  ///< candump logs: only this interface ("" = all)
 };
 

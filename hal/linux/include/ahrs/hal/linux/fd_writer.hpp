@@ -17,7 +17,8 @@ namespace ahrs::hal::posix {
 class FdWriter final : public ByteWriter {
  public:
   FdWriter() = default;
-  /// Wraps `fd` (not owned unless `owned`).
+  /// Wraps `fd` (not owned unless `owned`); sets O_NONBLOCK as `blocking` asks and restores the
+  /// fd's flags on destruction (a shared terminal must not stay non-blocking).
   FdWriter(int fd, bool blocking, bool owned = false);
   ~FdWriter() override;
   FdWriter(const FdWriter&) = delete;
@@ -35,6 +36,7 @@ class FdWriter final : public ByteWriter {
   [[nodiscard]] std::size_t DoWriteSpace() const override;
 
   int fd_ = -1;
+  int original_flags_ = -1;  // restored on destruction when the fd is not owned (e.g. stdout)
   bool blocking_ = true;
   bool owned_ = false;
   std::string error_;

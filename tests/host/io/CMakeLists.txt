@@ -1,0 +1,9 @@
+# host/io: logs, outputs, the pipeline, the configuration file, and the real termios code on ptys.
+ahrs_add_gtest(host_io_logs_test SOURCES test_logs.cpp LIBS ahrs_io)
+ahrs_add_gtest(host_io_output_test SOURCES test_output.cpp LIBS ahrs_io)
+ahrs_add_gtest(host_io_pipeline_test SOURCES test_pipeline.cpp LIBS ahrs_io)
+ahrs_add_gtest(host_io_config_test SOURCES test_config.cpp LIBS ahrs_io)
+ahrs_add_gtest(host_io_serial_pty_test SOURCES test_serial_pty.cpp LIBS ahrs_io TIMEOUT 120)
+# SocketCAN on a real vcan0 (label can: run inside user-mode Linux by can_tests_on_vcan).
+ahrs_add_gtest(host_io_socketcan_test SOURCES test_socketcan.cpp LIBS ahrs_io LABELS can
+               TIMEOUT 120)

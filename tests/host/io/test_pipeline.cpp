@@ -1,0 +1,260 @@
+// The pipeline without I/O: timing from the counter, lost samples, paper-form gaps, board rate,
+// the start-up gyro null, CAN reassembly, and agreement with the shared calibration code.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "ahrs/common/can_layout.hpp"
+#include "ahrs/io/pipeline.hpp"
+#include "io_test_util.hpp"
+
+namespace ahrs::io {
+namespace {
+
+using test::frame_text;
+using test::level_sample;
+
+struct Harness {
+  std::vector<AttitudeRecord> records;
+  std::vector<std::string> logs;
+  Outputs outputs;
+  std::optional<Pipeline> p;
+
+  explicit Harness(PipelineConfig cfg) {
+    std::string error;
+    p = Pipeline::create(cfg, error);
+    EXPECT_TRUE(p.has_value()) << error;
+    outputs.callback = [this](const AttitudeRecord& r) { records.push_back(r); };
+    p->set_outputs(&outputs);
+    p->set_log([this](std::string_view m) { logs.emplace_back(m); });
+  }
+  void bytes(std::int64_t t_us, const std::string& s) { p->on_bytes(t_us, s); }
+};
+
+PipelineConfig config_with_null() {
+  PipelineConfig c;
+  c.calibration = test::host_calibration(true);
+  c.rate_hz = 100;
+  return c;
+}
+
+constexpr std::int64_t kT0 = 1700000000000000;  // us
+
+TEST(Pipeline, CheckedFramesGiveOneRecordEachWithCounterTime) {
+  Harness h(config_with_null());
+  for (std::uint16_t k = 0; k < 50; ++k) {
+    h.bytes(kT0 + k * 10000 + 3000 * (k % 3),  // arrival jitter must not matter
+            frame_text(level_sample(k), proto::FrameForm::kChecked,
+                       static_cast<std::uint16_t>(1000 + k)));
+  }
+  ASSERT_EQ(h.records.size(), 50u);
+  for (std::size_t k = 0; k < 50; ++k) {
+    EXPECT_EQ(h.records[k].counter, 1000 + k);
+    EXPECT_NEAR(h.records[k].t_s - 1700000000.0, 0.01 * static_cast<double>(k), 1e-6);
+    EXPECT_EQ(h.records[k].lost, 0u);
+    EXPECT_EQ(h.records[k].form, InputForm::kChecked);
+  }
+  // Level and still: roll and pitch near zero, the quaternion unit.
+  const auto& last = h.records.back();
+  EXPECT_NEAR(last.euler_deg[0], 0.0, 1.0);
+  EXPECT_NEAR(last.euler_deg[1], 0.0, 1.0);
+  const double n =
+      last.q[0] * last.q[0] + last.q[1] * last.q[1] + last.q[2] * last.q[2] + last.q[3] * last.q[3];
+  EXPECT_NEAR(n, 1.0, 1e-9);
+  EXPECT_TRUE(last.flags & kFlagInitialised);
+  EXPECT_FALSE(last.flags & kFlagNullNominal);
+}
+
+TEST(Pipeline, CounterWrapsAndGapsAreCountedAsLostSamples) {
+  Harness h(config_with_null());
+  std::int64_t t = kT0;
+  std::uint16_t c = 65530;
+  for (int k = 0; k < 10; ++k, ++c, t += 10000) {  // crosses 65535 -> 0
+    h.bytes(t, frame_text(level_sample(k), proto::FrameForm::kChecked, c));
+  }
+  c = static_cast<std::uint16_t>(c + 5);  // 5 samples lost on the link
+  t += 5 * 10000;
+  h.bytes(t, frame_text(level_sample(), proto::FrameForm::kChecked, c));
+  ASSERT_EQ(h.records.size(), 11u);
+  EXPECT_EQ(h.records[9].counter, 65539u);  // unwrapped
+  EXPECT_EQ(h.records[10].lost, 5u);
+  EXPECT_TRUE(h.records[10].flags & kFlagGap);
+  EXPECT_NEAR(h.records[10].t_s - h.records[9].t_s, 0.06, 1e-6);
+  EXPECT_EQ(h.p->stats().lost, 5u);
+
+  // A duplicate frame and a late frame are dropped and counted.
+  h.bytes(t + 1, frame_text(level_sample(), proto::FrameForm::kChecked, c));
+  h.bytes(t + 2, frame_text(level_sample(), proto::FrameForm::kChecked,
+                            static_cast<std::uint16_t>(c - 2)));
+  EXPECT_EQ(h.records.size(), 11u);
+  EXPECT_EQ(h.p->stats().duplicates, 1u);
+  EXPECT_EQ(h.p->stats().late, 1u);
+
+  // An outage longer than 2^16 samples (15 minutes at 100 Hz): the arrival gap resolves the wrap.
+  const std::int64_t outage_samples = 90000;
+  t += outage_samples * 10000;
+  c = static_cast<std::uint16_t>(c + outage_samples);
+  h.bytes(t, frame_text(level_sample(), proto::FrameForm::kChecked, c));
+  ASSERT_EQ(h.records.size(), 12u);
+  EXPECT_EQ(h.records[11].lost, static_cast<std::uint32_t>(outage_samples - 1));
+}
+
+TEST(Pipeline, BoardRestartIsCountedAndTimeGoesOn) {
+  Harness h(config_with_null());
+  std::int64_t t = kT0;
+  for (std::uint16_t c = 5000; c < 5010; ++c, t += 10000) {
+    h.bytes(t, frame_text(level_sample(), proto::FrameForm::kChecked, c));
+  }
+  t += 2000000;  // the board reboots: 2 s later its counter starts again at 0
+  h.bytes(t, frame_text(level_sample(), proto::FrameForm::kChecked, 0));
+  ASSERT_EQ(h.records.size(), 11u);
+  EXPECT_EQ(h.p->stats().counter_resets, 1u);
+  EXPECT_GT(h.records[10].t_s, h.records[9].t_s + 1.9);
+}
+
+TEST(Pipeline, PaperFramesUseTheRateAndArrivalGaps) {
+  Harness h(config_with_null());
+  std::int64_t t = kT0;
+  // Bursts of five frames with one arrival time each (USB buffering): no losses.
+  for (int burst = 0; burst < 6; ++burst, t += 50000) {
+    std::string five;
+    for (int i = 0; i < 5; ++i) five += frame_text(level_sample(), proto::FrameForm::kPaper, 0);
+    h.bytes(t, five);
+  }
+  ASSERT_EQ(h.records.size(), 30u);
+  EXPECT_EQ(h.p->stats().lost, 0u);
+  EXPECT_NEAR(h.records[29].t_s - h.records[0].t_s, 0.29, 1e-6);  // 1 / rate per frame
+  // A 300 ms silence: about 25 samples lost (the schedule was 5 frames ahead).
+  t += 300000;
+  h.bytes(t, frame_text(level_sample(), proto::FrameForm::kPaper, 0));
+  ASSERT_EQ(h.records.size(), 31u);
+  EXPECT_EQ(h.records[30].form, InputForm::kPaper);
+  EXPECT_GE(h.records[30].lost, 24u);
+  EXPECT_LE(h.records[30].lost, 35u);
+}
+
+TEST(Pipeline, BoardStatusRateIsAdopted) {
+  Harness h(config_with_null());
+  proto::BoardStatus st;
+  st.sample_rate_hz = 200;
+  char buf[proto::kMaxStatusLength];
+  const std::size_t n = proto::encode_status(st, buf);
+  h.bytes(kT0, std::string(buf, n));
+  EXPECT_EQ(h.p->rate_hz(), 200.0);
+  ASSERT_FALSE(h.logs.empty());
+  EXPECT_NE(h.logs.back().find("200 Hz"), std::string::npos);
+  h.bytes(kT0, frame_text(level_sample(), proto::FrameForm::kChecked, 1));
+  h.bytes(kT0 + 5000, frame_text(level_sample(), proto::FrameForm::kChecked, 2));
+  ASSERT_EQ(h.records.size(), 2u);
+  EXPECT_NEAR(h.records[1].t_s - h.records[0].t_s, 0.005, 1e-6);
+}
+
+TEST(Pipeline, GyroNullIsMeasuredFromAStillStartUp) {
+  PipelineConfig c;
+  c.calibration = test::host_calibration(false);
+  c.still_s = 0.5;
+  Harness h(c);
+  EXPECT_EQ(h.p->null_state(), NullState::kCollecting);
+  for (std::uint16_t k = 0; k < 80; ++k) {
+    h.bytes(kT0 + k * 10000, frame_text(level_sample(k), proto::FrameForm::kChecked, k));
+  }
+  EXPECT_EQ(h.p->null_state(), NullState::kMeasured);
+  EXPECT_EQ(h.p->stats().null_samples, 50u);
+  ASSERT_EQ(h.records.size(), 30u);  // no output during the still period
+  EXPECT_EQ(h.records.front().counter, 50u);
+  EXPECT_FALSE(h.records.back().flags & kFlagNullNominal);
+  // The measured null is the mean of the wobble (32768 + mean of (k%7)-3, ...) to 1/100 code.
+  EXPECT_NEAR(h.p->calibration().fixed().channel[3].null_codes(), 32768.0, 0.1);
+}
+
+TEST(Pipeline, AMovingStartUpIsRefusedThenFlaggedNominal) {
+  PipelineConfig c;
+  c.calibration = test::host_calibration(false);
+  c.still_s = 0.5;
+  c.still_timeout_s = 2.0;
+  Harness h(c);
+  for (std::uint16_t k = 0; k < 300; ++k) {
+    RawSample s = level_sample();
+    s[Channel::kGyroZ] = static_cast<std::uint16_t>(32768 + 20 * k);  // turning faster and faster
+    h.bytes(kT0 + k * 10000, frame_text(s, proto::FrameForm::kChecked, k));
+  }
+  EXPECT_EQ(h.p->null_state(), NullState::kNominal);
+  EXPECT_GT(h.p->stats().null_attempts_failed, 0u);
+  ASSERT_FALSE(h.records.empty());
+  for (const auto& r : h.records) EXPECT_TRUE(r.flags & kFlagNullNominal);
+  bool refused_logged = false;
+  for (const auto& m : h.logs) refused_logged |= m.find("not still") != std::string::npos;
+  EXPECT_TRUE(refused_logged);
+}
+
+TEST(Pipeline, RailedCodesAreFlagged) {
+  Harness h(config_with_null());
+  RawSample s = level_sample();
+  s[Channel::kAccelX] = 65535;
+  h.bytes(kT0, frame_text(s, proto::FrameForm::kChecked, 1));
+  ASSERT_EQ(h.records.size(), 1u);
+  EXPECT_TRUE(h.records[0].flags & kFlagRailed);
+  EXPECT_EQ(h.p->stats().railed, 1u);
+}
+
+TEST(Pipeline, CanSetsAreReassembledAndForeignFramesIgnored) {
+  PipelineConfig c = config_with_null();
+  c.can_layout.base_id = 0x200;
+  Harness h(c);
+  const proto::CanLayout layout{0x200};
+  std::int64_t t = kT0;
+  for (std::uint16_t k = 0; k < 20; ++k, t += 10000) {
+    const auto frames = proto::pack_sample(layout, level_sample(k), k);
+    for (const auto& f : frames) {
+      hal::CanFrame hf;
+      hf.id = f.id;
+      hf.dlc = f.dlc;
+      for (int i = 0; i < 8; ++i) hf.data[i] = static_cast<std::byte>(f.data[i]);
+      h.p->on_can(t, hf, false);
+      hal::CanFrame foreign = hf;
+      foreign.id = 0x100;  // someone else's traffic in between
+      h.p->on_can(t, foreign, false);
+    }
+  }
+  hal::CanFrame err;
+  err.id = 0x4;
+  h.p->on_can(t, err, true);
+  ASSERT_EQ(h.records.size(), 20u);
+  EXPECT_EQ(h.records[19].counter, 19u);
+  EXPECT_EQ(h.records[19].form, InputForm::kCan);
+  EXPECT_EQ(h.p->stats().can_foreign, 60u);
+  EXPECT_EQ(h.p->stats().can_error_frames, 1u);
+  EXPECT_EQ(h.p->stats().lost, 0u);
+}
+
+TEST(Pipeline, EnuFrameRotatesTheOutput) {
+  PipelineConfig ned = config_with_null();
+  PipelineConfig enu = config_with_null();
+  enu.frame = NavFrame::kEnu;
+  Harness a(ned), b(enu);
+  for (std::uint16_t k = 0; k < 20; ++k) {
+    const auto f = frame_text(level_sample(k), proto::FrameForm::kChecked, k);
+    a.bytes(kT0 + k * 10000, f);
+    b.bytes(kT0 + k * 10000, f);
+  }
+  // Heading north in NED (yaw ~ 0) is yaw ~ +90 deg (north from east) in ENU terms of euler_zyx,
+  // and the body z axis (down) maps to -up: |roll| ~ 180.
+  EXPECT_NEAR(a.records.back().euler_deg[2], 0.0, 5.0);
+  EXPECT_NEAR(std::abs(b.records.back().euler_deg[0]), 180.0, 5.0);
+}
+
+TEST(Pipeline, UnknownFilterAndBadRateAreErrors) {
+  PipelineConfig c = config_with_null();
+  c.filter = "kalman9000";
+  std::string e;
+  EXPECT_FALSE(Pipeline::create(c, e).has_value());
+  EXPECT_NE(e.find("kalman9000"), std::string::npos);
+  c.filter = "paper";
+  c.rate_hz = 0;
+  EXPECT_FALSE(Pipeline::create(c, e).has_value());
+}
+
+}  // namespace
+}  // namespace ahrs::io

@@ -1,0 +1,164 @@
+// SocketCAN backend and the CAN session on a real vcan0 (label can). On a kernel without vcan
+// these skip with the reason, and fail when the UML runner (AHRS_VCAN_REQUIRED=1) demands vcan0.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <ctime>
+#include <string>
+#include <vector>
+
+#include "../../integration/vcan_env.hpp"
+#include "ahrs/common/can_layout.hpp"
+#include "ahrs/hal/linux/socketcan.hpp"
+#include "ahrs/io/session.hpp"
+#include "io_test_util.hpp"
+
+namespace ahrs::io {
+namespace {
+
+using hal::posix::SocketCan;
+
+hal::CanFrame to_hal(const proto::CanFrame& f) {
+  hal::CanFrame h;
+  h.id = f.id;
+  h.dlc = f.dlc;
+  for (int i = 0; i < 8; ++i) h.data[i] = static_cast<std::byte>(f.data[i]);
+  return h;
+}
+
+void send_set(SocketCan& tx, const proto::CanLayout& layout, std::uint16_t counter) {
+  for (const auto& f : proto::pack_sample(layout, test::level_sample(counter), counter)) {
+    Status s = tx.send(to_hal(f));
+    for (int retry = 0; s.code() == StatusCode::kResourceExhausted && retry < 100; ++retry) {
+      struct timespec ts {
+        0, 1000000
+      };
+      nanosleep(&ts, nullptr);
+      s = tx.send(to_hal(f));
+    }
+    ASSERT_TRUE(s.ok()) << tx.error_text();
+  }
+}
+
+TEST(SocketCan, MissingInterfaceIsAClearError) {
+  SocketCan can;
+  const Status s = can.open("nosuchcan7");
+  if (s.code() == StatusCode::kUnavailable) {
+    GTEST_SKIP() << "no SocketCAN in this kernel: " << can.error_text();
+  }
+  EXPECT_EQ(s.code(), StatusCode::kNotFound);
+  EXPECT_NE(can.error_text().find("no such CAN interface nosuchcan7"), std::string::npos);
+}
+
+TEST(SocketCan, FilterTimestampsAndCounters) {
+  AHRS_REQUIRE_VCAN();
+  const std::string iface = test::can_test_iface();
+  SocketCan rx, tx;
+  hal::posix::SocketCanOptions opt;
+  opt.filters = {{.id = 0x100, .mask = 0x7FF}, {.id = 0x101, .mask = 0x7FF}};
+  ASSERT_TRUE(rx.open(iface, opt).ok()) << rx.error_text();
+  ASSERT_TRUE(tx.open(iface).ok()) << tx.error_text();
+  hal::CanFrame f;
+  f.dlc = 2;
+  f.data[0] = std::byte{0xAB};
+  for (std::uint32_t id : {0x100u, 0x7FFu, 0x101u, 0x102u}) {
+    f.id = id;
+    ASSERT_TRUE(tx.send(f).ok());
+  }
+  timespec now{};
+  clock_gettime(CLOCK_REALTIME, &now);
+  std::vector<std::uint32_t> ids;
+  for (;;) {
+    auto r = rx.receive_detailed(200);
+    if (!r.ok()) break;
+    ids.push_back(r->frame.id);
+    EXPECT_EQ(r->frame.dlc, 2);
+    EXPECT_EQ(r->frame.data[0], std::byte{0xAB});
+    const double age =
+        static_cast<double>(now.tv_sec) - static_cast<double>(r->kernel_time_ns) * 1e-9;
+    EXPECT_LT(std::abs(age), 5.0);  // a kernel receive time of now
+  }
+  EXPECT_EQ(ids, (std::vector<std::uint32_t>{0x100u, 0x101u}));
+  EXPECT_EQ(rx.counters().frames, 2u);
+  EXPECT_EQ(rx.counters().kernel_drops, 0u);
+}
+
+SessionConfig can_config(const std::string& iface) {
+  SessionConfig cfg;
+  cfg.input = InputKind::kCan;
+  cfg.device = iface;
+  cfg.pipeline.calibration = test::host_calibration(true);
+  cfg.status_interval_s = 0;
+  return cfg;
+}
+
+TEST(CanSession, SetsInAttitudeOutForeignTrafficIgnored) {
+  AHRS_REQUIRE_VCAN();
+  const std::string iface = test::can_test_iface();
+  std::string error;
+  auto s = Session::open(can_config(iface), error);
+  ASSERT_NE(s, nullptr) << error;
+  std::vector<AttitudeRecord> records;
+  s->set_callback([&](const AttitudeRecord& r) { records.push_back(r); });
+  SocketCan tx;
+  ASSERT_TRUE(tx.open(iface).ok());
+  const proto::CanLayout layout{};
+  hal::CanFrame foreign;
+  foreign.id = 0x300;
+  foreign.dlc = 8;
+  for (std::uint16_t c = 0; c < 100; ++c) {
+    send_set(tx, layout, c);
+    ASSERT_TRUE(tx.send(foreign).ok());
+    if (c % 10 == 0) ASSERT_TRUE(s->step(0).ok());
+  }
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (records.size() < 100 && std::chrono::steady_clock::now() < end) {
+    ASSERT_TRUE(s->step(20).ok());
+  }
+  ASSERT_EQ(records.size(), 100u);
+  EXPECT_EQ(records[99].counter, 99u);
+  EXPECT_EQ(records[99].form, InputForm::kCan);
+  EXPECT_EQ(s->pipeline().stats().lost, 0u);
+  EXPECT_EQ(s->pipeline().stats().can_foreign, 0u);  // the kernel filter kept them away
+  EXPECT_NEAR(records[99].euler_deg[0], 0.0, 1.0);
+}
+
+TEST(CanSession, InterfaceDownAndUpIsSurvivedAndTheGapCounted) {
+  AHRS_REQUIRE_VCAN();
+  const std::string iface = test::can_test_iface();
+  std::string error;
+  auto s = Session::open(can_config(iface), error);
+  ASSERT_NE(s, nullptr) << error;
+  std::vector<AttitudeRecord> records;
+  s->set_callback([&](const AttitudeRecord& r) { records.push_back(r); });
+  SocketCan tx;
+  ASSERT_TRUE(tx.open(iface).ok());
+  const proto::CanLayout layout{};
+  for (std::uint16_t c = 0; c < 20; ++c) send_set(tx, layout, c);
+  for (int i = 0; i < 10; ++i) ASSERT_TRUE(s->step(20).ok());
+  ASSERT_EQ(records.size(), 20u);
+
+  ASSERT_EQ(std::system(("ip link set " + iface + " down").c_str()), 0);
+  for (int i = 0; i < 10 && s->source().link().up; ++i) ASSERT_TRUE(s->step(20).ok());
+  EXPECT_FALSE(s->source().link().up);
+  EXPECT_EQ(s->source().link().disconnects, 1u);
+  ASSERT_EQ(std::system(("ip link set " + iface + " up").c_str()), 0);
+
+  SocketCan tx2;  // the sender's socket saw ENETDOWN too; a fresh one is simplest
+  ASSERT_TRUE(tx2.open(iface).ok());
+  for (std::uint16_t c = 30; c < 50; ++c) send_set(tx2, layout, c);
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (records.size() < 40 && std::chrono::steady_clock::now() < end) {
+    ASSERT_TRUE(s->step(20).ok());
+  }
+  ASSERT_EQ(records.size(), 40u);
+  EXPECT_TRUE(s->source().link().up);
+  EXPECT_EQ(s->source().link().reconnects, 1u);
+  EXPECT_EQ(records[20].counter, 30u);
+  EXPECT_EQ(records[20].lost, 10u);
+  EXPECT_EQ(s->pipeline().stats().lost, 10u);
+}
+
+}  // namespace
+}  // namespace ahrs::io
