@@ -21,7 +21,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import e2e  # noqa: E402
-from test_serial_e2e import TOLERANCE_MAX_DEG, TOLERANCE_RMSE_DEG, RATE_HZ  # noqa: E402
+from test_serial_e2e import TOLERANCE_MAX_DEG, TOLERANCE_RMSE_DEG, RATE_HZ, STILL_S  # noqa: E402
 
 # Same pipeline, same samples: the outputs may differ only in the last printed digit.
 SAME_Q_TOL = 1e-6
@@ -104,11 +104,16 @@ def main():
     live_rows = read_est(live)
     e2e.log(f"board samples {truth_rows}, live attitude rows {len(live_rows)}")
     e2e.check(truth_rows >= 0.95 * a.duration * RATE_HZ, f"only {truth_rows} truth rows")
-    e2e.check(len(live_rows) == truth_rows,
-              f"live: {len(live_rows)} attitude rows for {truth_rows} sample sets sent")
+    # Every set from the end of the host's start-up still period (gyro null) on, none missing.
+    counters = [int(r["counter"]) for r in live_rows]
+    e2e.check(len(counters) > 0 and counters[0] <= STILL_S * RATE_HZ,
+              f"live: first attitude at counter {counters[:1]}")
+    e2e.check(counters == list(range(counters[0], truth_rows)),
+              f"live: {len(live_rows)} attitude rows, counters {counters[0]}..{counters[-1]}, "
+              f"for {truth_rows} sample sets sent: sets missing")
     e2e.check(all(r["lost"] == "0" for r in live_rows), "live: the host reports lost samples")
     e2e.check_attitude(truth, live, TOLERANCE_RMSE_DEG, TOLERANCE_MAX_DEG,
-                       min_samples=int(0.8 * a.duration * RATE_HZ), match="counter")
+                       min_samples=int((a.duration - STILL_S - 6) * RATE_HZ), match="counter")
 
     # replay of the candump capture
     logs = glob.glob(os.path.join(w, "candump-*.log"))

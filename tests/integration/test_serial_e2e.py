@@ -20,9 +20,15 @@ import e2e  # noqa: E402
 # RMSE limits (roll, pitch, yaw) and the largest total attitude error of any sample, degrees,
 # after the first 5 s (filter start-up). The simulated sensors have noise, bias, drift and
 # quantisation; the cart's roll/pitch jitter and the loop through +-180 deg of yaw are the load.
-TOLERANCE_RMSE_DEG = (2.0, 2.0, 3.0)
-TOLERANCE_MAX_DEG = 8.0
+# Measured (2-core machine under heavy load): checked 0.35/0.21/0.50 RMSE, 1.36 max; paper
+# 0.70/0.34/0.87, 3.43 max. The paper form has no counter: a stall of either process makes the
+# host see an arrival gap and assume lost samples (wrong dt), hence its wider limits.
+TOLERANCE_RMSE_DEG = (1.0, 1.0, 1.5)
+TOLERANCE_MAX_DEG = 3.0
+PAPER_TOLERANCE_RMSE_DEG = (1.5, 1.5, 2.0)
+PAPER_TOLERANCE_MAX_DEG = 6.0
 RATE_HZ = 100
+STILL_S = 2  # the host's default start-up still period (gyro null)
 
 
 def main():
@@ -69,12 +75,15 @@ def main():
     e2e.log(f"board samples (truth rows) {truth_rows}, host attitude rows {est_rows}")
     e2e.check(truth_rows >= 0.95 * a.duration * RATE_HZ,
               f"the board wrote {truth_rows} truth rows for {a.duration} s at {RATE_HZ} Hz")
-    # The host opens the pty after the board created it: at most the first second may be missed.
-    e2e.check(est_rows >= truth_rows - RATE_HZ,
+    # The host opens the pty after the board created it (at most the first second may be missed)
+    # and measures the gyro null over the first STILL_S of still samples before its first output.
+    e2e.check(est_rows >= truth_rows - RATE_HZ * (1 + STILL_S),
               f"the host produced {est_rows} attitude rows for {truth_rows} samples")
     e2e.check(est_rows <= truth_rows, f"{est_rows} attitude rows for {truth_rows} samples")
-    s = e2e.check_attitude(truth, est, TOLERANCE_RMSE_DEG, TOLERANCE_MAX_DEG,
-                           min_samples=int(0.8 * a.duration * RATE_HZ))
+    paper = a.form == "paper"
+    s = e2e.check_attitude(truth, est, PAPER_TOLERANCE_RMSE_DEG if paper else TOLERANCE_RMSE_DEG,
+                           PAPER_TOLERANCE_MAX_DEG if paper else TOLERANCE_MAX_DEG,
+                           min_samples=int((a.duration - STILL_S - 6) * RATE_HZ))
     if a.form == "checked":
         e2e.check(s["match"] == "counter", "checked-form output should carry the counter")
     e2e.log("PASS")

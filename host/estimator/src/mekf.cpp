@@ -29,14 +29,26 @@ using Mat6 = MekfFilter::Mat6;
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 constexpr double kVarFloor = 1e-14;
 
-/// Joseph-form update P = (I - K H) P (I - K H)^T + K R K^T for an M-row measurement.
+/// Joseph-form update P = (I - K H) P (I - K H)^T + K R K^T for an M-row measurement, expanded
+/// as P - K (HP) - (HP)^T K^T + K S K^T with S = H P H^T + R (exact for any gain K, so it stays
+/// valid for the partly zeroed gains below). H is sparse here, so HP costs next to nothing.
 template <int M>
-void joseph(Mat6& p, const Eigen::Matrix<double, 6, M>& k, const Eigen::Matrix<double, M, 6>& h,
-            const Eigen::Matrix<double, M, M>& r) {
-  const Mat6 ikh = Mat6::Identity() - k * h;
-  p = ikh * p * ikh.transpose() + k * r * k.transpose();
+void joseph(Mat6& p, const Eigen::Matrix<double, 6, M>& k, const Eigen::Matrix<double, M, 6>& hp,
+            const Eigen::Matrix<double, M, M>& s) {
+  const Mat6 khp = k * hp;
+  p += k * s * k.transpose() - khp - khp.transpose();
   p = 0.5 * (p + p.transpose());
   for (int i = 0; i < 6; ++i) p(i, i) = std::max(p(i, i), kVarFloor);
+}
+
+/// Quaternion of a small rotation vector: the exponential map by its series (error below 1e-12
+/// for angles up to 0.05 rad, 2.9 deg per sample); the exact form beyond.
+Eigen::Quaterniond small_exp(const Eigen::Vector3d& r) {
+  const double a2 = r.squaredNorm();
+  if (a2 > 0.0025) return quat_exp(r);
+  const double c = 1.0 - a2 / 8.0 + a2 * a2 / 384.0;     // cos(a/2)
+  const double sk = 0.5 - a2 / 48.0 + a2 * a2 / 3840.0;  // sin(a/2)/a
+  return {c, sk * r.x(), sk * r.y(), sk * r.z()};
 }
 }  // namespace
 
@@ -125,7 +137,7 @@ const Estimate& MekfFilter::update(const ImuSample& s) {
   }
 
   // --- strapdown step, eq. (9) with the bias removed ----------------------------------------
-  q_ = q_ * quat_exp((s.gyro_radps - bias_) * dt);
+  q_ = q_ * small_exp((s.gyro_radps - bias_) * dt);
   q_.normalize();
   const Eigen::Matrix3d c = q_.toRotationMatrix();  // C_nb: body -> NED
   sum_c_dt_.noalias() += c * dt;
@@ -164,7 +176,12 @@ const Estimate& MekfFilter::update(const ImuSample& s) {
     } else {
       rest_time_s_ += dt;
     }
+    const bool was_at_rest = est_.flags.at_rest;
     est_.flags.at_rest = rest_time_s_ >= cfg_.rest_min_time_s;
+    if (est_.flags.at_rest && !was_at_rest && cfg_.bias_estimation) {
+      p_.block<3, 3>(3, 3).diagonal().array() +=
+          cfg_.rest_bias_reopen_std_radps * cfg_.rest_bias_reopen_std_radps;
+    }
   }
 
   if (window_s_ >= cfg_.update_period_s) measurement_update(window_s_);
@@ -263,7 +280,7 @@ void MekfFilter::update_accel(const Eigen::Vector3d& f_n, double dev_rms) {
   // gain: the Joseph form keeps P consistent with it.
   k.bottomRows<3>() *= cfg_.accel_bias_gain;
   const Vec6 dx = k * y;
-  joseph<2>(p_, k, h, r);
+  joseph<2>(p_, k, Eigen::Matrix<double, 2, 6>(h * p_), s);
   inject(dx);
 }
 
@@ -335,13 +352,12 @@ void MekfFilter::update_mag(const Eigen::Vector3d& m_n, double t) {
     est_.flags.gated = true;
     ++counters_.gated;
   }
-  Eigen::Matrix<double, 1, 6> h = Eigen::Matrix<double, 1, 6>::Zero();
-  h(0, 2) = 1.0;
+  // H = [0 0 1 0 0 0]: HP is row 2 of P.
   Vec6 k = p_.col(2) / s;
   k(0) = 0.0;  // the magnetometer never changes inclination
   k(1) = 0.0;
   const Vec6 dx = k * y;
-  joseph<1>(p_, k, h, Eigen::Matrix<double, 1, 1>(r));
+  joseph<1>(p_, k, Eigen::Matrix<double, 1, 6>(p_.row(2)), Eigen::Matrix<double, 1, 1>(s));
   inject(dx);
   est_.flags.mag_used = true;
 }
@@ -349,14 +365,13 @@ void MekfFilter::update_mag(const Eigen::Vector3d& m_n, double t) {
 void MekfFilter::update_rest() {
   // At rest the low-passed gyro measures the bias: z = gyro_lp - b_hat = db + v.
   const Eigen::Vector3d y = gyro_lp_ - bias_;
-  Eigen::Matrix<double, 3, 6> h = Eigen::Matrix<double, 3, 6>::Zero();
-  h.rightCols<3>().setIdentity();
+  // H = [0 I]: HP is the bottom rows of P.
   const double sr = cfg_.rest_bias_std_radps;
   const Eigen::Matrix3d r = Eigen::Matrix3d::Identity() * (sr * sr);
   const Eigen::Matrix3d s = p_.block<3, 3>(3, 3) + r;
   const Eigen::Matrix<double, 6, 3> k = p_.rightCols<3>() * s.inverse();
   const Vec6 dx = k * y;
-  joseph<3>(p_, k, h, r);
+  joseph<3>(p_, k, Eigen::Matrix<double, 3, 6>(p_.bottomRows<3>()), s);
   inject(dx);
 }
 

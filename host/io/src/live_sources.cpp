@@ -99,6 +99,7 @@ class SerialSource final : public FrameSource {
     if (count) ++link_.disconnects;
     link_.last_error = why;
     down_since_us_ = t_us;
+    link_.down_since_us = t_us;
     backoff_ms_ = kBackoffFirstMs;
     next_retry_ms_ = monotonic_ms() + backoff_ms_;
   }
@@ -198,6 +199,7 @@ class CanSource final : public FrameSource {
     if (count) ++link_.disconnects;
     link_.last_error = why;
     down_since_us_ = t_us;
+    link_.down_since_us = t_us;
     backoff_ms_ = kBackoffFirstMs;
     next_retry_ms_ = monotonic_ms() + backoff_ms_;
   }

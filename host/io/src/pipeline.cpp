@@ -12,9 +12,16 @@ namespace {
 
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
+// The stillness bounds are for 100 Hz data: at higher rates the estimator is fed means of
+// null_block(rate) consecutive samples, so white noise (which grows with the bandwidth, i.e. with
+// the rate) is judged at the same 100 Hz bandwidth whatever the board's rate.
+std::uint32_t null_block(double rate_hz) {
+  return static_cast<std::uint32_t>(std::max(1.0, std::round(rate_hz / 100.0)));
+}
+
 cal::GyroNullConfig null_config(const PipelineConfig& c, double rate_hz) {
   cal::GyroNullConfig g;
-  const double n = std::clamp(std::round(c.still_s * rate_hz), 1.0,
+  const double n = std::clamp(std::round(c.still_s * rate_hz / null_block(rate_hz)), 1.0,
                               static_cast<double>(cal::GyroNullConfig::kMaxSamples));
   g.samples = static_cast<std::uint32_t>(n);
   g.max_peak_to_peak_codes = c.still_max_p2p_codes;
@@ -155,6 +162,8 @@ void Pipeline::set_rate(double rate_hz) {
   paper_gap_s_ = auto_paper_gap(cfg_.paper_gap_s, rate_hz);
   if (null_state_ == NullState::kCollecting) {
     null_est_ = cal::GyroNullEstimator(null_config(cfg_, rate_hz));
+    null_sum_ = {};
+    null_n_ = 0;
   }
 }
 
@@ -236,7 +245,15 @@ void Pipeline::handle_sample(std::int64_t t_us, const RawSample& raw, bool has_c
       log(buf);
     }
     ++stats_.null_samples;
-    const auto st = null_est_.add(raw);
+    for (std::size_t i = 0; i < 3; ++i) null_sum_[i] += raw.codes[3 + i];
+    if (++null_n_ < null_block(rate_hz_)) return;
+    std::array<std::uint16_t, 3> mean{};
+    for (std::size_t i = 0; i < 3; ++i) {
+      mean[i] = static_cast<std::uint16_t>((null_sum_[i] + null_n_ / 2) / null_n_);
+      null_sum_[i] = 0;
+    }
+    null_n_ = 0;
+    const auto st = null_est_.add(mean);
     if (st == cal::GyroNullEstimator::State::kDone) {
       auto nq = null_est_.null_q15();
       if (nq && cal_.set_gyro_null(*nq).ok()) {

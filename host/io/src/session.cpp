@@ -253,7 +253,14 @@ std::string Session::status_line() const {
   std::snprintf(rate, sizeof rate, " | %.1f Hz", rate_hz_);
   s += rate;
   if (source_->kind() == SourceKind::kSerial || source_->kind() == SourceKind::kCan) {
-    s += l.up ? " | link up" : " | LINK DOWN";
+    if (l.up) {
+      s += " | link up";
+    } else {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, " | LINK DOWN for %.1f s",
+                    static_cast<double>(realtime_now_us() - l.down_since_us) * 1e-6);
+      s += buf;
+    }
     if (l.disconnects > 0) {
       char buf[96];
       std::snprintf(buf, sizeof buf, " (%llu drop-outs, %.1f s without link)",

@@ -133,9 +133,10 @@ TEST(BoardSim, StillScenarioToFileMatchesTheSensorModel) {
     ASSERT_TRUE(d.frames[i].has_counter);
     ASSERT_EQ(d.frames[i].counter, static_cast<std::uint16_t>(i)) << "frame " << i;
   }
-  ASSERT_EQ(d.status.size(), 10u);
+  // Ticks at t = counter / rate: 0 .. 9.995 s; status at 1 .. 9 s (after tick 200 k).
+  ASSERT_EQ(d.status.size(), 9u);
   EXPECT_EQ(d.status.back().sample_rate_hz, 200);
-  EXPECT_EQ(d.status.back().samples, 2000u);
+  EXPECT_EQ(d.status.back().samples, 1801u);
   EXPECT_EQ(d.status.back().frames_dropped_tx_full, 0u);
   EXPECT_EQ(d.status.back().calibration_state, proto::CalibrationState::kMissing);
 
@@ -161,7 +162,7 @@ TEST(BoardSim, StillScenarioToFileMatchesTheSensorModel) {
   const std::string csv = read_file(truth);
   EXPECT_EQ(csv.rfind("counter,t,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg\n", 0), 0u);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 2001);
-  EXPECT_NE(csv.find("\n1999,10.000000,"), std::string::npos);
+  EXPECT_NE(csv.find("\n1999,9.995000,"), std::string::npos);
   std::remove(out.c_str());
   std::remove(truth.c_str());
 }
@@ -267,9 +268,9 @@ TEST(BoardSim, FaultInjectionShowsInTheStatus) {
   const std::string err = read_all(p.err_fd);
   ASSERT_EQ(wait_exit(p.pid), 0) << err;
   const Decoded d = decode(text);
-  EXPECT_EQ(d.frames.size(), 99u);  // ticks 0..98 before the fault at 1.0 s
-  ASSERT_EQ(d.status.size(), 3u);
-  EXPECT_EQ(d.status.back().spi_faults, 201u);
+  EXPECT_EQ(d.frames.size(), 100u);             // ticks 0..99 (t < 1.0 s) before the fault
+  ASSERT_EQ(d.status.size(), 2u);               // at 1 s and 2 s
+  EXPECT_EQ(d.status.back().spi_faults, 101u);  // ticks 100..200
 }
 
 TEST(BoardSim, WritesCalibrationAndExits) {

@@ -63,7 +63,7 @@ TEST(BoardSimCan, SampleSetsAndStatusOnVcan) {
   EXPECT_EQ(re.counters().sets_incomplete, 0u);
   EXPECT_EQ(status_frames, 2u * proto::kStatusFrameCount);
   EXPECT_EQ(status.sample_rate_hz, 100);
-  EXPECT_EQ(status.samples, 200u);
+  EXPECT_EQ(status.samples, 201u);  // the status at t = 2 s follows tick 200
 }
 
 }  // namespace

@@ -25,13 +25,13 @@ namespace fs = std::filesystem;
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
 
-struct Run {
+struct CmdResult {
   int status = -1;
   std::string output;
 };
 
-Run run(const std::string& args) {
-  Run r;
+CmdResult run_ahrs(const std::string& args) {
+  CmdResult r;
   const std::string cmd = std::string(AHRS_BIN) + " " + args + " 2>&1";
   FILE* p = ::popen(cmd.c_str(), "r");
   if (p == nullptr) return r;
@@ -121,13 +121,13 @@ TEST_F(CalCli, AccelMagGyroShowRecord) {
                 kGyroNull + Vector3d(n2(rng), n2(rng), n2(rng)), north);
     }
   }
-  Run r = run("calibrate accel --codes " + path("six.csv") + " --base " + path("base.toml") +
-              " --out " + path("cal.toml"));
+  CmdResult r = run_ahrs("calibrate accel --codes " + path("six.csv") + " --base " +
+                         path("base.toml") + " --out " + path("cal.toml"));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("6 still positions"), std::string::npos) << r.output;
-  r = run("calibrate mag --codes " + path("sweep.csv") + " --out " + path("cal.toml"));
+  r = run_ahrs("calibrate mag --codes " + path("sweep.csv") + " --out " + path("cal.toml"));
   ASSERT_EQ(r.status, 0) << r.output;
-  r = run("calibrate gyro --codes " + path("still.csv") + " --out " + path("cal.toml"));
+  r = run_ahrs("calibrate gyro --codes " + path("still.csv") + " --out " + path("cal.toml"));
   ASSERT_EQ(r.status, 0) << r.output;
 
   auto f = load_calibration_file(path("cal.toml"));
@@ -146,10 +146,10 @@ TEST_F(CalCli, AccelMagGyroShowRecord) {
   ASSERT_TRUE(f->mag_correction.has_value());
   EXPECT_NEAR(f->mag_correction->matrix[0][1], 0.05, 0.01);  // the soft iron
 
-  r = run("calibrate show --cal " + path("cal.toml"));
+  r = run_ahrs("calibrate show --cal " + path("cal.toml"));
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("gyro null: from the file"), std::string::npos) << r.output;
-  r = run("calibrate record --cal " + path("cal.toml") + " --out " + path("rec.bin"));
+  r = run_ahrs("calibrate record --cal " + path("cal.toml") + " --out " + path("rec.bin"));
   ASSERT_EQ(r.status, 0) << r.output;
   std::ifstream rec(path("rec.bin"), std::ios::binary);
   std::array<std::byte, kRecordSize> bytes{};
@@ -167,8 +167,8 @@ TEST_F(CalCli, ErrorsAreClear) {
     std::ofstream f(path("bad.csv"));
     f << "c0,c1,c2,c3,c4,c5,c6,c7,c8\n1,2,3,4,5,6,7,8,9\n1,2,3,4,5,6,7,8,99999\n";
   }
-  Run r = run("calibrate accel --codes " + path("bad.csv") + " --base " + path("base.toml") +
-              " --out " + path("cal.toml"));
+  CmdResult r = run_ahrs("calibrate accel --codes " + path("bad.csv") + " --base " +
+                         path("base.toml") + " --out " + path("cal.toml"));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("bad.csv:3: c8: expected a code"), std::string::npos) << r.output;
   {
@@ -176,18 +176,18 @@ TEST_F(CalCli, ErrorsAreClear) {
     f << "c0,c1,c2,c3,c4,c5,c6,c7,c8\n";
     for (int k = 0; k < 1000; ++k) f << "32768,32768,40000,32768,32768,32768,30000,33000,33000\n";
   }
-  r = run("calibrate accel --codes " + path("flat.csv") + " --base " + path("base.toml") +
-          " --out " + path("cal.toml"));
+  r = run_ahrs("calibrate accel --codes " + path("flat.csv") + " --base " + path("base.toml") +
+               " --out " + path("cal.toml"));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("need at least 6"), std::string::npos) << r.output;
-  r = run("calibrate mag --codes " + path("flat.csv") + " --out " + path("new.toml"));
+  r = run_ahrs("calibrate mag --codes " + path("flat.csv") + " --out " + path("new.toml"));
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("does not exist yet: pass --base"), std::string::npos) << r.output;
   {
     std::ofstream f(path("badkey.toml"));
     f << "version = 1\n[accel]\nmax = [1, 2, 70000]\n";
   }
-  r = run("calibrate show --cal " + path("badkey.toml"));
+  r = run_ahrs("calibrate show --cal " + path("badkey.toml"));
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.output.find("badkey.toml: accel.max[2]: expected integer 0..65535 (line 3)"),
             std::string::npos)

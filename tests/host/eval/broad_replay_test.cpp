@@ -8,6 +8,8 @@
 // The test also checks BROAD's metric over the whole trial against the committed figure.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -125,8 +127,10 @@ TEST_P(BroadReplay, MatchesCommittedOutput) {
     const bool nan_now = std::isnan(now[i].qw), nan_then = std::isnan(then[i].qw);
     ASSERT_EQ(nan_now, nan_then) << "row " << i << "\n" << kRegenerate;
     if (nan_now) continue;
-    const double dot = std::abs(now[i].qw * then[i].qw + now[i].qx * then[i].qx +
-                                now[i].qy * then[i].qy + now[i].qz * then[i].qz);
+    // Angle between the two attitudes (both normalised: the file's digits are rounded).
+    const Eigen::Quaterniond qa(now[i].qw, now[i].qx, now[i].qy, now[i].qz);
+    const Eigen::Quaterniond qb(then[i].qw, then[i].qx, then[i].qy, then[i].qz);
+    const double dot = std::abs(qa.normalized().dot(qb.normalized()));
     const double angle_deg = 2.0 * std::acos(std::min(1.0, dot)) * 180.0 / std::numbers::pi;
     const double bias =
         std::max({std::abs(now[i].bx - then[i].bx), std::abs(now[i].by - then[i].by),

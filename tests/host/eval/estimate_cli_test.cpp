@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -198,6 +199,57 @@ TEST_F(EstimateCli, BadArgumentsFail) {
       ahrs("estimate --imu-csv " + in + " --out " + path("no/such/dir/o.csv"));
   EXPECT_EQ(bad_dir.exit_code, 3);
   EXPECT_NE(bad_dir.err.find("cannot create"), std::string::npos) << bad_dir.err;
+}
+
+}  // namespace
+
+namespace {
+
+/// `ahrs eval` on two constructed BROAD-style trials: a level FRD sensor facing north at rest.
+/// Truth of trial "a" is that attitude (sensor-to-ENU), truth of trial "b" is it turned by 10 deg
+/// about the vertical: every filter must score ~0 on "a" and a 10 deg heading error on "b".
+TEST_F(EstimateCli, EvalScoresConstructedTrialsInEnu) {
+  const fs::path broad = dir_ / "broad";
+  fs::create_directories(broad);
+  const double s = std::sqrt(0.5);
+  const double c5 = std::cos(5.0 * std::numbers::pi / 180.0);
+  const double s5 = std::sin(5.0 * std::numbers::pi / 180.0);
+  // q_b = qz(10 deg) (x) [0, s, s, 0]
+  const double qb[4] = {0.0, (c5 - s5) * s, (c5 + s5) * s, 0.0};
+  for (const char* name : {"a", "b"}) {
+    std::ofstream f(broad / (std::string(name) + ".csv"));
+    f << "t,ax,ay,az,gx,gy,gz,mx,my,mz,qw,qx,qy,qz,valid\n";
+    for (int i = 0; i < 1000; ++i) {
+      f << i * 0.01 << ",0,0,-9.81,0,0,0,0.2,0,0.45,";
+      if (std::string(name) == "a") {
+        f << "0," << s << "," << s << ",0";
+      } else {
+        f << qb[0] << "," << qb[1] << "," << qb[2] << "," << qb[3];
+      }
+      f << "," << (i >= 200 && i % 7 != 0 ? 1 : 0) << "\n";
+    }
+  }
+  const ProcessResult r = ahrs("eval --broad " + broad.string() + " --csv " + path("e.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 trials"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("VQF"), std::string::npos);
+  const std::vector<std::string> rows = lines_of(slurp(path("e.csv")));
+  int checked = 0;
+  for (const std::string& line : rows) {
+    const std::vector<std::string> f = split(line);
+    if (f.size() < 8 || f[0].find("published") != std::string::npos || f[0] == "filter") continue;
+    const double total = std::stod(f[2]), heading = std::stod(f[3]), incl = std::stod(f[4]);
+    if (f[1] == "a") {
+      EXPECT_LT(total, 0.5) << line;
+      EXPECT_EQ(f[5], "686");  // valid rows: 800 minus every 7th
+      ++checked;
+    } else if (f[1] == "b") {
+      EXPECT_NEAR(heading, 10.0, 0.5) << line;
+      EXPECT_LT(incl, 0.5) << line;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 6);  // three filters x two trials
 }
 
 }  // namespace

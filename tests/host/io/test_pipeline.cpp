@@ -169,6 +169,25 @@ TEST(Pipeline, GyroNullIsMeasuredFromAStillStartUp) {
   EXPECT_NEAR(h.p->calibration().fixed().channel[3].null_codes(), 32768.0, 0.1);
 }
 
+TEST(Pipeline, AtOneKilohertzStillnessIsJudgedAtTheSameBandwidth) {
+  // 1 kHz noise swings +-300 codes sample to sample (600 peak-to-peak): white noise grows with the
+  // rate; the means of 10 samples are still, so the null is measured.
+  PipelineConfig c;
+  c.calibration = test::host_calibration(false);
+  c.rate_hz = 1000;
+  c.still_s = 0.5;
+  Harness h(c);
+  for (std::uint16_t k = 0; k < 600; ++k) {
+    RawSample s = level_sample();
+    s[Channel::kGyroX] = static_cast<std::uint16_t>(k % 2 ? 32768 + 300 : 32768 - 300);
+    h.bytes(kT0 + k * 1000, frame_text(s, proto::FrameForm::kChecked, k));
+  }
+  EXPECT_EQ(h.p->null_state(), NullState::kMeasured);
+  EXPECT_EQ(h.p->stats().null_samples, 500u);
+  EXPECT_EQ(h.records.size(), 100u);
+  EXPECT_NEAR(h.p->calibration().fixed().channel[3].null_codes(), 32768.0, 0.01);
+}
+
 TEST(Pipeline, AMovingStartUpIsRefusedThenFlaggedNominal) {
   PipelineConfig c;
   c.calibration = test::host_calibration(false);

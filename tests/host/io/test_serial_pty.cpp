@@ -156,8 +156,11 @@ TEST(SerialSessionPty, CheckedFramesInAttitudeOut) {
   ASSERT_TRUE(m.open(false).ok());
   LiveSession live(m.slave_path());
   ASSERT_NE(live.s, nullptr);
-  write_all(m, frames(0, 200));
-  ASSERT_TRUE(live.step_until([&] { return live.records.size() >= 200; }));
+  // The board writes from its own thread while the host reads (the pty buffer holds ~4 KB).
+  std::thread board([&] { write_all(m, frames(0, 200)); });
+  const bool got = live.step_until([&] { return live.records.size() >= 200; }, 15000);
+  board.join();
+  ASSERT_TRUE(got);
   EXPECT_EQ(live.records.size(), 200u);
   for (std::size_t k = 0; k < live.records.size(); ++k) {
     EXPECT_EQ(live.records[k].counter, k);
@@ -184,8 +187,12 @@ TEST(SerialSessionPty, MasterClosedAndReopenedTheProgramResumesAndCountsTheGap) 
   LiveSession live(link.string());
   ASSERT_NE(live.s, nullptr);
 
-  write_all(*m1, frames(0, 100));
-  ASSERT_TRUE(live.step_until([&] { return live.records.size() >= 100; }));
+  {
+    std::thread board([&] { write_all(*m1, frames(0, 100)); });
+    const bool got = live.step_until([&] { return live.records.size() >= 100; });
+    board.join();
+    ASSERT_TRUE(got);
+  }
 
   m1.reset();  // cable pulled: the master side closes
   ASSERT_TRUE(live.step_until([&] { return !live.s->source().link().up; }));
@@ -202,8 +209,12 @@ TEST(SerialSessionPty, MasterClosedAndReopenedTheProgramResumesAndCountsTheGap) 
   std::filesystem::create_symlink(m2.slave_path(), tmp);
   std::filesystem::rename(tmp, link);
   ASSERT_TRUE(live.step_until([&] { return live.s->source().link().up; }));
-  write_all(m2, frames(150, 100));
-  ASSERT_TRUE(live.step_until([&] { return live.records.size() >= 200; }));
+  {
+    std::thread board([&] { write_all(m2, frames(150, 100)); });
+    const bool got = live.step_until([&] { return live.records.size() >= 200; });
+    board.join();
+    ASSERT_TRUE(got);
+  }
 
   EXPECT_EQ(live.records.size(), 200u);
   EXPECT_EQ(live.records[100].counter, 150u);
@@ -279,9 +290,11 @@ void run_corruption(bool hex_digits_only, std::uint32_t seed) {
       }
     }
   }
-  write_all(m, stream);
   const std::size_t expect = kFrames - corrupted.size();
-  ASSERT_TRUE(live.step_until([&] { return live.records.size() >= expect; }));
+  std::thread board([&] { write_all(m, stream); });
+  const bool got = live.step_until([&] { return live.records.size() >= expect; }, 15000);
+  board.join();
+  ASSERT_TRUE(got);
   for (int i = 0; i < 5; ++i) ASSERT_TRUE(live.s->step(20).ok());  // nothing more may come
 
   // No wrong frame accepted: the records are exactly the clean frames, in order.

@@ -210,7 +210,8 @@ SimReport BoardSim::run(const volatile std::sig_atomic_t& stop) {
       break;
     }
     if (total != 0 && k >= total) break;
-    const std::uint64_t t_us = ((k + 1) * 1'000'000ULL) / opt_.rate_hz;
+    // Tick k (the frame counter) samples at t = k / rate.
+    const std::uint64_t t_us = (k * 1'000'000ULL) / opt_.rate_hz;
     if (!opt_.fast && !wall_.sleep_until_us(wall0 + t_us)) continue;  // EINTR: re-check stop
     ++k;
     const double t_s = static_cast<double>(t_us) * 1e-6;

@@ -136,9 +136,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ahrs-board-sim: %s\n", err.c_str());
     return 1;
   }
-  std::fprintf(stderr, "ahrs-board-sim: scenario %s, %u Hz, %.1f s%s\n",
+  const double run_s = opt.duration_s.value_or(sim.scenario().duration_s());
+  std::fprintf(stderr, "ahrs-board-sim: scenario %s, %u Hz, %s%s\n",
                ahrs::hal::sim::to_string(opt.scenario.kind), opt.rate_hz,
-               opt.duration_s.value_or(sim.scenario().duration_s()), opt.fast ? ", fast" : "");
+               run_s > 0 ? (std::to_string(run_s) + " s").c_str() : "until stopped",
+               opt.fast ? ", fast" : ", real time");
   const ahrs::board::SimReport rep = sim.run(g_stop);
   print_report(rep);
   return 0;

@@ -45,7 +45,7 @@ struct SimOptions {
   std::string flash_path;             ///< file-backed calibration flash ("" = RAM, erased)
   bool calibration_in_flash = false;  ///< program the nominal calibration record at start
   bool status_on_uart = true;
-  bool pty_hold = false;                ///< keep the pty slave open: peers may come and go
+  bool pty_hold = false;  ///< keep the pty slave open: peers may come and go
   FaultSpec fault{};
   std::uint32_t spi_clock_hz = 1'312'500;  ///< SPI1 at 84 MHz / 64
 };

@@ -90,8 +90,8 @@ struct FilterConfig {
   double gyro_bias_init_std_radps = 0.02;  ///< initial bias uncertainty (1 sigma), rad/s
   double accel_bias_gain = 0.1;   ///< scale of the accelerometer update's gain on the bias (the
                                   ///< low-passed measurement lags; a full gain oscillates)
-  double accel_std_mps2 = 0.25;   ///< noise of the low-passed NED specific force, m/s^2
-  double accel_lp_tau_s = 1.5;   ///< time constant of the NED-frame accelerometer low-pass, s (the
+  double accel_std_mps2 = 0.1;    ///< noise of the low-passed NED specific force, m/s^2
+  double accel_lp_tau_s = 2.0;   ///< time constant of the NED-frame accelerometer low-pass, s (the
                                  ///< mean of a bounded motion's acceleration is zero)
   double mag_heading_std_rad = 0.4;  ///< heading measurement noise from the magnetometer, rad
   double accel_reject_mps2 = 2.0;    ///< | |f| - g | above this: accelerometer not used
@@ -112,6 +112,8 @@ struct FilterConfig {
                                       ///< afresh for this long (every field accepted)
   double rest_accel_th_mps2 = 0.5;    ///< rest: accelerometer deviation from its low-pass below this
   double rest_min_time_s = 1.5;       ///< rest declared after the conditions hold this long
+  double rest_bias_reopen_std_radps = 0.01;  ///< at the onset of each rest the bias variance grows
+                                             ///< by this squared: a rest re-learns the bias
   double rest_bias_std_radps = 0.002;  ///< noise of the "rate is zero" bias measurement at rest
   bool mag_enabled = true;           ///< false: 6-axis operation even when a magnetometer is given
   bool bias_estimation = true;       ///< false: bias state frozen at zero

@@ -20,6 +20,7 @@
 // The per-sample path allocates nothing and makes no virtual call (the filter is a variant).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -139,6 +140,8 @@ class Pipeline {
   proto::CanReassembler reassembler_;
   cal::GyroNullEstimator null_est_;
   NullState null_state_ = NullState::kFromFile;
+  std::array<std::uint32_t, 3> null_sum_{};  // block of samples averaged for the null estimator
+  std::uint32_t null_n_ = 0;
   double null_start_s_ = 0.0;     // board time (relative) of the first null sample
   double null_reported_s_ = 0.0;  // last "not still" report
   bool null_started_ = false;
