@@ -86,6 +86,14 @@ Status Can1::DoSend(const CanFrame& frame) {
   return Status::Ok();
 }
 
+std::size_t Can1::DoTxSpace() const {
+  if (!ready_ || can::kEsr.test(can::Esr::kBoff)) return 0;
+  const std::uint32_t tsr = can::kTsr.read();
+  std::size_t empty = 0;
+  for (unsigned bit = 26; bit <= 28; ++bit) empty += (tsr >> bit) & 1u;  // TME0..TME2
+  return empty;
+}
+
 Result<CanFrame> Can1::DoReceive(std::uint32_t timeout_ms) {
   if (!ready_) return StatusCode::kFailedPrecondition;
   const std::uint64_t start = clock_ != nullptr ? clock_->now_us() : 0;

@@ -74,6 +74,8 @@ class Can1 final : public hal::CanBus {
   Status DoSend(const CanFrame& frame) override;
   Result<CanFrame> DoReceive(std::uint32_t timeout_ms) override;
   [[nodiscard]] CanBusState DoState() const override;
+  /// Empty transmit mailboxes (0..3), so that the app queues a whole sample set or none of it.
+  [[nodiscard]] std::size_t DoTxSpace() const override;
 
   const hal::Clock* clock_ = nullptr;
   volatile std::uint32_t bus_off_events_ = 0;
