@@ -82,3 +82,10 @@ if(TARGET ahrs-board-sim)
             --duration 5
     LABELS can TIMEOUT 180)
 endif()
+
+# Faults on a live CAN link: vcan0 down/up, foreign traffic, the board killed and restarted.
+if(TARGET ahrs-board-sim AND TARGET ahrs)
+  ahrs_add_script_test(e2e_can_faults
+    COMMAND ${AHRS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_can_faults.py ${_e2e_bins}
+    LABELS can TIMEOUT 240)
+endif()

@@ -2,7 +2,8 @@
 // over a candump log, printed as JSON lines, for the end-to-end test that compares it with an
 // independent decoder (python-can + canmatrix with common/dbc/ahrs.dbc).
 //
-//   can_decode_log [--base-id 0xNNN] FILE     (FILE in `candump -l` / `candump -L` format; - = stdin)
+//   can_decode_log [--base-id 0xNNN] FILE     (FILE in `candump -l` / `candump -L` format; - =
+//   stdin)
 //
 // Output, one line per decoded item:
 //   {"set":COUNTER,"codes":[c0,...,c8]}                        a completed sample set
@@ -118,10 +119,10 @@ int main(int argc, char** argv) {
             "\"spi_faults\":%u,\"firmware_major\":%u,\"firmware_minor\":%u,"
             "\"watchdog_resets\":%u,\"sample_rate_hz\":%u,\"calibration_state\":%u,"
             "\"clock_fallback\":%u}\n",
-            f.id, status.uptime_s, status.samples, status.frames_dropped_tx_full,
-            status.spi_faults, status.firmware_version >> 8, status.firmware_version & 0xFFu,
-            status.watchdog_resets, status.sample_rate_hz,
-            static_cast<unsigned>(status.calibration_state), status.clock_fallback ? 1u : 0u);
+            f.id, status.uptime_s, status.samples, status.frames_dropped_tx_full, status.spi_faults,
+            status.firmware_version >> 8, status.firmware_version & 0xFFu, status.watchdog_resets,
+            status.sample_rate_hz, static_cast<unsigned>(status.calibration_state),
+            status.clock_fallback ? 1u : 0u);
       }
       continue;
     }
@@ -143,7 +144,7 @@ int main(int argc, char** argv) {
       static_cast<unsigned long long>(k.sets_incomplete),
       static_cast<unsigned long long>(k.sets_conflicting),
       static_cast<unsigned long long>(k.duplicate_frames),
-      static_cast<unsigned long long>(k.late_frames),
-      static_cast<unsigned long long>(k.foreign_id), static_cast<unsigned long long>(k.bad_dlc));
+      static_cast<unsigned long long>(k.late_frames), static_cast<unsigned long long>(k.foreign_id),
+      static_cast<unsigned long long>(k.bad_dlc));
   return 0;
 }

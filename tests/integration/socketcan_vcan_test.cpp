@@ -210,8 +210,8 @@ TEST(SocketCanVcan, OverflowOfTheReceiveQueueIsCountedBySoRxqOvfl) {
   constexpr int kSent = 2000;
   int sent = 0;
   for (int i = 0; i < kSent; ++i) {
-    const can_frame f = make_frame(0x321, {static_cast<std::uint8_t>(i & 0xFF),
-                                           static_cast<std::uint8_t>(i >> 8)});
+    const can_frame f =
+        make_frame(0x321, {static_cast<std::uint8_t>(i & 0xFF), static_cast<std::uint8_t>(i >> 8)});
     // vcan has no TX queue limit that matters here; a full socket send buffer would give ENOBUFS.
     if (send_frame(tx, f)) {
       ++sent;

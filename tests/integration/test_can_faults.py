@@ -119,7 +119,13 @@ def main():
               all(r["lost"] == "0" for r in window),
               "samples lost while foreign traffic flooded the bus")
     # restart: the new board's samples come through and the attitude follows its truth
+    # The host keeps its own unwrapped counter across the board's restart (the new board counts
+    # from 0 again): the new board's samples start after the last jump in that counter.
     after = out[kill_rows:]
+    jumps = [i for i in range(1, len(after))
+             if int(after[i]["counter"]) != int(after[i - 1]["counter"]) + 1]
+    if jumps:
+        after = after[jumps[-1]:]
     e2e.check(len(after) >= 20 * RATE_HZ,
               f"only {len(after)} samples after the board restart (30 s run)")
     tail = os.path.join(w, "after_restart.csv")
@@ -129,7 +135,7 @@ def main():
         wr.writerows(after)
     # The filter carries over the old attitude and re-converges: judge from 10 s on.
     e2e.check_attitude(truth2, tail, (2.0, 2.0, 3.0), 6.0, skip_s=10.0,
-                       min_samples=10 * RATE_HZ, match="counter")
+                       min_samples=10 * RATE_HZ, match="order")
     e2e.log("PASS")
 
 

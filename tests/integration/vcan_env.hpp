@@ -31,15 +31,15 @@ inline bool can_iface_exists(const std::string& name) { return if_nametoindex(na
 }  // namespace ahrs::test
 
 /// Skips the test (or fails it under the runner) when the CAN test interface is missing.
-#define AHRS_REQUIRE_VCAN()                                                                  \
-  do {                                                                                       \
-    const std::string ahrs_iface_ = ::ahrs::test::can_test_iface();                          \
-    if (!::ahrs::test::can_iface_exists(ahrs_iface_)) {                                      \
-      if (::ahrs::test::vcan_required()) {                                                   \
-        FAIL() << ahrs_iface_ << " is missing although the CAN runner set it up";            \
-      }                                                                                      \
-      GTEST_SKIP() << ahrs_iface_                                                            \
-                   << " is missing: this kernel has no vcan; the CTest test "                \
-                      "can_tests_on_vcan runs this test inside user-mode Linux";             \
-    }                                                                                        \
+#define AHRS_REQUIRE_VCAN()                                                       \
+  do {                                                                            \
+    const std::string ahrs_iface_ = ::ahrs::test::can_test_iface();               \
+    if (!::ahrs::test::can_iface_exists(ahrs_iface_)) {                           \
+      if (::ahrs::test::vcan_required()) {                                        \
+        FAIL() << ahrs_iface_ << " is missing although the CAN runner set it up"; \
+      }                                                                           \
+      GTEST_SKIP() << ahrs_iface_                                                 \
+                   << " is missing: this kernel has no vcan; the CTest test "     \
+                      "can_tests_on_vcan runs this test inside user-mode Linux";  \
+    }                                                                             \
   } while (false)

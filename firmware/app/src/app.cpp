@@ -21,14 +21,16 @@ std::span<const std::byte> as_bytes(const char* p, std::size_t n) {
 App::App(const AppHal& hal, const AppConfig& config) : hal_(hal), config_(config), adc_(hal.spi) {}
 
 Status App::start() {
-  if (config_.sample_rate_hz == 0 || config_.sample_rate_hz > kMaxSampleRateHz)
+  if (config_.sample_rate_hz == 0 || config_.sample_rate_hz > kMaxSampleRateHz) {
     return StatusCode::kInvalidArgument;
+  }
   if (config_.can_enabled) {
     if (hal_.can == nullptr) return StatusCode::kInvalidArgument;
     if (!proto::CanLayout{config_.can_base_id}.validate().ok()) return StatusCode::kInvalidArgument;
   }
-  if (config_.status_period_ms == 0 || config_.watchdog_kick_ms == 0)
+  if (config_.status_period_ms == 0 || config_.watchdog_kick_ms == 0) {
     return StatusCode::kInvalidArgument;
+  }
 
   // A record that is missing or bad leaves state() saying why; raw frames stream regardless.
   (void)cal_.load(hal_.flash);
@@ -61,8 +63,9 @@ void App::on_tick() {
     spi_faults_.store(spi_faults_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
     return;
   }
-  if (report.railed_channels != 0)
+  if (report.railed_channels != 0) {
     railed_.store(railed_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+  }
   samples_.store(samples_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
   last_sample_ = sample;
 

@@ -249,8 +249,9 @@ int main() {
       .num(spi_ok ? spi.clock_hz() : 0)
       .str(" can=")
       .str(can_ok ? "1mbit" : "off");
-  if (uart_ok)
+  if (uart_ok) {
     line.send(g_uart, timer.on_systick_fallback() ? Severity::kWarning : Severity::kNotice);
+  }
   line.str("uart=")
       .num(AHRS_FW_BAUD)
       .str(" cal=")

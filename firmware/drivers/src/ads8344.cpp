@@ -110,8 +110,9 @@ AdcReadReport AdcPair::read(RawSample& out) {
     for (std::size_t i = 0; i < n; ++i) {
       const std::uint8_t ch = slot_channel_[c][i];
       out.codes[ch] = codes[i];
-      if (s.ok() && (codes[i] == 0 || codes[i] == 0xFFFF))
+      if (s.ok() && (codes[i] == 0 || codes[i] == 0xFFFF)) {
         report.railed_channels = static_cast<std::uint16_t>(report.railed_channels | (1U << ch));
+      }
     }
   }
   return report;

@@ -19,8 +19,9 @@ Status MemoryFlash::DoErase() {
 Status MemoryFlash::DoProgram(std::size_t offset, std::span<const std::byte> data) {
   if (!program_status_.ok()) return program_status_;
   for (std::size_t i = 0; i < data.size(); ++i) mem_[offset + i] &= data[i];  // NOR: 1 -> 0 only
-  if (flip_ && flip_offset_ < mem_.size())
+  if (flip_ && flip_offset_ < mem_.size()) {
     mem_[flip_offset_] ^= static_cast<std::byte>(1U << (flip_bit_ & 7U));
+  }
   return Status::Ok();
 }
 

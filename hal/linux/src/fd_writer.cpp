@@ -55,8 +55,9 @@ Result<std::size_t> FdWriter::DoWrite(std::span<const std::byte> data) {
     if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) break;  // non-blocking: full
     const int e = n < 0 ? errno : EIO;
     error_ = std::string("write failed: ") + std::strerror(e);
-    if (e == EPIPE || e == EIO || e == ENXIO || e == ENODEV || e == ECONNRESET)
+    if (e == EPIPE || e == EIO || e == ENXIO || e == ENODEV || e == ECONNRESET) {
       return StatusCode::kUnavailable;
+    }
     return StatusCode::kInternal;
   }
   return done;

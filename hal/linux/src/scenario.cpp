@@ -53,8 +53,9 @@ std::array<double, 4> quaternion_from_euler(double roll, double pitch, double ya
   const double cy = std::cos(yaw / 2), sy = std::sin(yaw / 2);
   std::array<double, 4> q{cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
                           cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy};
-  if (q[0] < 0)
+  if (q[0] < 0) {
     for (double& c : q) c = -c;  // canonical sign: scalar part >= 0
+  }
   return q;
 }
 
@@ -131,7 +132,7 @@ void Scenario::cart_path(double t, double& s, double& v, double& a) const {
 
 double Scenario::motion_weight(double t) const {
   if (cfg_.kind != ScenarioKind::kCart || cfg_.speed_mps <= 0) return 0;
-  double s, v, a;
+  double s = 0, v = 0, a = 0;
   cart_path(t, s, v, a);
   return v / cfg_.speed_mps;
 }
@@ -152,7 +153,7 @@ Scenario::Euler Scenario::euler(double t) const {
       break;
     }
     case ScenarioKind::kCart: {
-      double s, v, a;
+      double s = 0, v = 0, a = 0;
       cart_path(t, s, v, a);
       e.yaw += s / cfg_.radius_m;
       e.dyaw = v / cfg_.radius_m;
@@ -180,7 +181,7 @@ Scenario::Euler Scenario::euler(double t) const {
 
 Vec3 Scenario::nav_accel(double t) const {
   if (cfg_.kind != ScenarioKind::kCart) return {0, 0, 0};
-  double s, v, a;
+  double s = 0, v = 0, a = 0;
   cart_path(t, s, v, a);
   const double psi = cfg_.heading_deg * kDeg + s / cfg_.radius_m;
   const double c = std::cos(psi), sn = std::sin(psi);

@@ -30,8 +30,9 @@ Vec3 SensorModel::apply(const TriadErrors& e, const Vec3& x, const Vec3& bias) c
 Vec3 SensorModel::to_board(const Vec3& body) const {
   // body = M board  ->  board = M^T body (M is orthogonal).
   Vec3 b{};
-  for (std::size_t j = 0; j < 3; ++j)
+  for (std::size_t j = 0; j < 3; ++j) {
     for (std::size_t i = 0; i < 3; ++i) b[j] += cfg_.mounting[i][j] * body[i];
+  }
   return b;
 }
 
@@ -54,8 +55,9 @@ std::array<double, kChannelCount> SensorModel::noise_sigma_v() const {
 
 std::array<double, kChannelCount> SensorModel::expected_volts(const Truth& truth) const {
   Vec3 gyro_bias{};
-  for (std::size_t i = 0; i < 3; ++i)
+  for (std::size_t i = 0; i < 3; ++i) {
     gyro_bias[i] = cfg_.gyro.bias[i] + cfg_.gyro_drift_dps_per_s[i] * truth.t_s;
+  }
   Vec3 w_dps{}, f_g{};
   const Vec3 rate_b = to_board(truth.rate_radps);
   const Vec3 force_b = to_board(truth.specific_force_mps2);

@@ -310,8 +310,9 @@ Status SocketCan::DoSend(const hal::CanFrame& frame) {
       frame.extended ? ((frame.id & CAN_EFF_MASK) | CAN_EFF_FLAG) : (frame.id & CAN_SFF_MASK);
   if (frame.remote) cf.can_id |= CAN_RTR_FLAG;
   cf.len = frame.dlc;
-  for (std::size_t i = 0; i < frame.dlc && i < 8; ++i)
+  for (std::size_t i = 0; i < frame.dlc && i < 8; ++i) {
     cf.data[i] = static_cast<__u8>(frame.data[i]);
+  }
   for (;;) {
     const ssize_t n = ::write(fd_, &cf, CAN_MTU);
     if (n == static_cast<ssize_t>(CAN_MTU)) {

@@ -38,8 +38,9 @@ Status Can1::init(const ClockTree& tree, std::uint32_t bitrate, const hal::Clock
   // Sleep -> initialisation mode.
   can::kMcr.clear(can::Mcr::kSleep);
   can::kMcr.set(can::Mcr::kInrq);
-  if (!wait_until([] { return can::kMsr.test(can::Msr::kInak); }, kModePolls))
+  if (!wait_until([] { return can::kMsr.test(can::Msr::kInak); }, kModePolls)) {
     return StatusCode::kUnavailable;
+  }
 
   // Automatic bus-off recovery, TX in request order, no automatic wake-up, retransmit on error.
   can::kMcr.write(mask(can::Mcr::kInrq, can::Mcr::kAbom, can::Mcr::kTxfp));
@@ -63,8 +64,9 @@ Status Can1::init(const ClockTree& tree, std::uint32_t bitrate, const hal::Clock
 
   // Leave initialisation mode: the controller waits for 11 recessive bits (bus idle).
   can::kMcr.clear(can::Mcr::kInrq);
-  if (!wait_until([] { return !can::kMsr.test(can::Msr::kInak); }, kModePolls))
+  if (!wait_until([] { return !can::kMsr.test(can::Msr::kInak); }, kModePolls)) {
     return StatusCode::kUnavailable;
+  }
   ready_ = true;
   return Status::Ok();
 }
@@ -99,8 +101,9 @@ Result<CanFrame> Can1::DoReceive(std::uint32_t timeout_ms) {
   const std::uint64_t start = clock_ != nullptr ? clock_->now_us() : 0;
   while (can::Rf0rFmp::get(can::kRf0r.read()) == 0) {
     if (timeout_ms == 0 || clock_ == nullptr ||
-        clock_->now_us() - start >= std::uint64_t{timeout_ms} * 1000)
+        clock_->now_us() - start >= std::uint64_t{timeout_ms} * 1000) {
       return StatusCode::kDeadlineExceeded;
+    }
   }
   if (can::kRf0r.test(can::Rf0r::kFovr)) {
     ++rx_overruns_;

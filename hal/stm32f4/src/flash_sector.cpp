@@ -64,8 +64,9 @@ Status FlashSector::DoRead(std::size_t offset, std::span<std::byte> out) const {
 }
 
 Status FlashSector::DoErase() {
-  if (!wait_until([] { return !flash::kSr.test(flash::Sr::kBsy); }, kProgramPolls))
+  if (!wait_until([] { return !flash::kSr.test(flash::Sr::kBsy); }, kProgramPolls)) {
     return StatusCode::kDeadlineExceeded;
+  }
   if (!unlock()) return StatusCode::kFailedPrecondition;
   clear_errors();
   // x32 parallelism needs VDD 2.7..3.6 V (the board's 3.3 V).
@@ -93,8 +94,9 @@ Status FlashSector::DoErase() {
 }
 
 Status FlashSector::DoProgram(std::size_t offset, std::span<const std::byte> data) {
-  if (!wait_until([] { return !flash::kSr.test(flash::Sr::kBsy); }, kProgramPolls))
+  if (!wait_until([] { return !flash::kSr.test(flash::Sr::kBsy); }, kProgramPolls)) {
     return StatusCode::kDeadlineExceeded;
+  }
   if (!unlock()) return StatusCode::kFailedPrecondition;
   clear_errors();
   flash::kCr.write(mask(flash::Cr::kPg) | flash::CrPsize::value(0));  // byte by byte

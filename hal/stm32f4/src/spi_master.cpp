@@ -13,8 +13,9 @@ constexpr Pin kMosi{Port::kA, 7};
 }  // namespace
 
 Status Spi1Master::init(const ClockTree& tree) {
-  if (config_.chip_count == 0 || config_.chip_count > Spi1Config::kMaxChips)
+  if (config_.chip_count == 0 || config_.chip_count > Spi1Config::kMaxChips) {
     return StatusCode::kInvalidArgument;
+  }
   const std::uint32_t br = divider_code(tree.pclk2_hz, config_.max_clock_hz);
   if (br > 7) return StatusCode::kInvalidArgument;
   clock_hz_ = tree.pclk2_hz >> (br + 1);
@@ -74,8 +75,9 @@ Status Spi1Master::DoTransfer(std::uint8_t chip, std::span<const std::byte> tx,
   }
   if (result.ok()) {
     // The last byte has been received, so SCLK is idle; BSY confirms it before CS goes high.
-    if (!wait_until([] { return !kSpi1.sr().test(spi::Sr::kBsy); }, polls_per_byte_))
+    if (!wait_until([] { return !kSpi1.sr().test(spi::Sr::kBsy); }, polls_per_byte_)) {
       result = StatusCode::kDeadlineExceeded;
+    }
   }
   write(cs, true);
   if (!result.ok()) recover();

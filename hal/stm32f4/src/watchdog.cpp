@@ -20,12 +20,14 @@ Status Iwdg::DoStart(std::uint32_t timeout_ms) {
   iwdg::kKr.write(iwdg::kKeyStart);  // starts the LSI too (RM0090 21.3.2)
   iwdg::kKr.write(iwdg::kKeyUnlock);
   // PR/RLR may only be written while no update is in flight.
-  if (!wait_until([] { return iwdg::kSr.read() == 0; }, kUpdatePolls))
+  if (!wait_until([] { return iwdg::kSr.read() == 0; }, kUpdatePolls)) {
     return StatusCode::kDeadlineExceeded;
+  }
   iwdg::kPr.write(s.prescaler_code);
   iwdg::kRlr.write(s.reload);
-  if (!wait_until([] { return iwdg::kSr.read() == 0; }, kUpdatePolls))
+  if (!wait_until([] { return iwdg::kSr.read() == 0; }, kUpdatePolls)) {
     return StatusCode::kDeadlineExceeded;
+  }
   iwdg::kKr.write(iwdg::kKeyReload);
   return Status::Ok();
 }

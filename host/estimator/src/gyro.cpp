@@ -32,8 +32,8 @@ const Estimate& GyroFilter::update(const ImuSample& s) {
       // Eq. (9), q' = 1/2 q (x) [0, w], discretised exactly for a rate constant over dt:
       // q_k = q_{k-1} (x) exp(w dt).
       est_.q_nb = (est_.q_nb * quat_exp(s.gyro_radps * dt)).normalized();
-      est_.attitude_cov_rad2 +=
-          Eigen::Matrix3d::Identity() * (cfg_.gyro_noise_radps_rthz * cfg_.gyro_noise_radps_rthz * dt);
+      est_.attitude_cov_rad2 += Eigen::Matrix3d::Identity() *
+                                (cfg_.gyro_noise_radps_rthz * cfg_.gyro_noise_radps_rthz * dt);
       break;
   }
   est_.t_s = s.t_s;

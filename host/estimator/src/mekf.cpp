@@ -164,8 +164,8 @@ const Estimate& MekfFilter::update(const ImuSample& s) {
     // rate stays constant since the rest began (a slow swing's turning point has a small but
     // changing rate) and lies near the bias estimate (or within 3 sigma of it while the bias is
     // still uncertain).
-    const double rate_th = std::max(cfg_.rest_gyro_th_radps,
-                                    3.0 * std::sqrt(p_.block<3, 3>(3, 3).trace() / 3.0));
+    const double rate_th =
+        std::max(cfg_.rest_gyro_th_radps, 3.0 * std::sqrt(p_.block<3, 3>(3, 3).trace() / 3.0));
     const bool still = (s.gyro_radps - gyro_lp_).norm() < cfg_.rest_gyro_th_radps &&
                        (gyro_lp_ - bias_).norm() < rate_th &&
                        (s.accel_mps2 - acc_lp_).norm() < cfg_.rest_accel_th_mps2;

@@ -253,7 +253,7 @@ void Pipeline::handle_sample(std::int64_t t_us, const RawSample& raw, bool has_c
       null_sum_[i] = 0;
     }
     null_n_ = 0;
-    const auto st = null_est_.add(mean);
+    const auto st = null_est_.add_gyro(mean);
     if (st == cal::GyroNullEstimator::State::kDone) {
       auto nq = null_est_.null_q15();
       if (nq && cal_.set_gyro_null(*nq).ok()) {

@@ -51,7 +51,7 @@ inline bool read_broad(const std::filesystem::path& p, BroadTrial& t) {
     return false;
   }
   // Header: t,ax,ay,az,gx,gy,gz,mx,my,mz,qw,qx,qy,qz,valid (checked by name).
-  const char* want[] = {"t",  "ax", "ay", "az", "gx", "gy", "gz", "mx",
+  const char* want[] = {"t",  "ax", "ay", "az", "gx", "gy", "gz",   "mx",
                         "my", "mz", "qw", "qx", "qy", "qz", "valid"};
   int col[15];
   {

@@ -27,9 +27,9 @@ using Trajectory = std::function<Truth(double t_s)>;
 
 struct SimConfig {
   double rate_hz = 100.0;
-  double gyro_noise_radps = 0.002;   ///< per-sample std dev
-  double accel_noise_mps2 = 0.05;    ///< per-sample std dev
-  double mag_noise = 0.005;          ///< per-sample std dev, gauss
+  double gyro_noise_radps = 0.002;  ///< per-sample std dev
+  double accel_noise_mps2 = 0.05;   ///< per-sample std dev
+  double mag_noise = 0.005;         ///< per-sample std dev, gauss
   double field_gauss = 0.5;
   double dip_rad = 60.0 * kDeg;
   double declination_rad = 0.0;
@@ -41,7 +41,9 @@ class SensorSim {
   explicit SensorSim(SimConfig c = {}) : c_(c), rng_(c.seed) {}
 
   /// Gyro bias as a function of time (body, rad/s); default zero.
-  std::function<Eigen::Vector3d(double)> gyro_bias = [](double) -> Eigen::Vector3d { return Eigen::Vector3d::Zero(); };
+  std::function<Eigen::Vector3d(double)> gyro_bias = [](double) -> Eigen::Vector3d {
+    return Eigen::Vector3d::Zero();
+  };
   /// Additional magnetic field in NED (a nearby magnet) as a function of time; default zero.
   std::function<Eigen::Vector3d(double)> mag_disturbance_n = [](double) -> Eigen::Vector3d {
     return Eigen::Vector3d::Zero();
@@ -60,8 +62,10 @@ class SensorSim {
     const Eigen::Matrix3d ct = now.q_nb.toRotationMatrix().transpose();
     ImuSample s;
     s.t_s = t;
-    s.gyro_radps = rotation_vector(before.q_nb.conjugate() * now.q_nb) / dt + gyro_bias(t) + noise3(c_.gyro_noise_radps);
-    s.accel_mps2 = ct * (now.accel_n_mps2 - Eigen::Vector3d(0, 0, 9.81)) + noise3(c_.accel_noise_mps2);
+    s.gyro_radps = rotation_vector(before.q_nb.conjugate() * now.q_nb) / dt + gyro_bias(t) +
+                   noise3(c_.gyro_noise_radps);
+    s.accel_mps2 =
+        ct * (now.accel_n_mps2 - Eigen::Vector3d(0, 0, 9.81)) + noise3(c_.accel_noise_mps2);
     s.mag = ct * (field_n() + mag_disturbance_n(t)) + noise3(c_.mag_noise);
     return s;
   }
@@ -97,17 +101,16 @@ inline void split_error(const Eigen::Quaterniond& est, const Eigen::Quaterniond&
 struct RunStats {
   double max_err_rad = 0, max_heading_rad = 0, max_tilt_rad = 0;  ///< after settle_s
   double final_err_rad = 0;
-  bool finite = true;       ///< every output finite
-  bool unit = true;         ///< every output quaternion unit within 1e-9
-  bool yaw_in_range = true; ///< every yaw in (-pi, pi]
+  bool finite = true;        ///< every output finite
+  bool unit = true;          ///< every output quaternion unit within 1e-9
+  bool yaw_in_range = true;  ///< every yaw in (-pi, pi]
   Estimate last;
 };
 
 /// Runs `f` over the trajectory for `duration_s`; errors are collected after `settle_s`.
 /// `hook(sample)` may modify (or drop, returning false) each sample.
 inline RunStats run(AnyFilter& f, SensorSim& sim, const Trajectory& traj, double duration_s,
-                    double settle_s,
-                    const std::function<bool(ImuSample&)>& hook = nullptr) {
+                    double settle_s, const std::function<bool(ImuSample&)>& hook = nullptr) {
   RunStats r;
   const int n = static_cast<int>(duration_s / sim.dt());
   for (int i = 0; i <= n; ++i) {
@@ -146,7 +149,9 @@ inline Trajectory still(const Eigen::Quaterniond& q) {
 
 /// Constant body rate w_b from attitude q0 at t = 0.
 inline Trajectory constant_rate(const Eigen::Quaterniond& q0, const Eigen::Vector3d& w_b) {
-  return [q0, w_b](double t) { return Truth{(q0 * quat_exp(w_b * t)).normalized(), Eigen::Vector3d::Zero()}; };
+  return [q0, w_b](double t) {
+    return Truth{(q0 * quat_exp(w_b * t)).normalized(), Eigen::Vector3d::Zero()};
+  };
 }
 
 }  // namespace ahrs::est::sim

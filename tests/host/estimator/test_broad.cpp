@@ -75,9 +75,11 @@ TEST(Broad, GivenTrial01_ThenReplayMatchesCommittedChangeIndicationFile) {
     ASSERT_TRUE(std::getline(in, a)) << "golden file shorter than the replay";
     double va[9], vb[9];
     ASSERT_EQ(std::sscanf(a.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &va[0], &va[1], &va[2],
-                          &va[3], &va[4], &va[5], &va[6], &va[7], &va[8]), 9);
+                          &va[3], &va[4], &va[5], &va[6], &va[7], &va[8]),
+              9);
     ASSERT_EQ(std::sscanf(b.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &vb[0], &vb[1], &vb[2],
-                          &vb[3], &vb[4], &vb[5], &vb[6], &vb[7], &vb[8]), 9);
+                          &vb[3], &vb[4], &vb[5], &vb[6], &vb[7], &vb[8]),
+              9);
     const Eigen::Quaterniond qa(va[2], va[3], va[4], va[5]), qb(vb[2], vb[3], vb[4], vb[5]);
     EXPECT_LT(angle_between(qa, qb), 1e-6) << "row " << va[0];  // 1e-6 rad: rounding only
     for (int j = 6; j < 9; ++j) EXPECT_NEAR(va[j], vb[j], 1e-8) << "row " << va[0];

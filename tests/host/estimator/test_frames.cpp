@@ -50,7 +50,8 @@ TEST(Frames, GivenRandomAttitudes_ThenEnuConversionEqualsBroadFormulaAndRoundTri
   const double h = std::sqrt(0.5);
   const Eigen::Quaterniond c(0, h, h, 0);
   for (int i = 0; i < 100; ++i) {
-    const Eigen::Quaterniond q_ned = Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized();
+    const Eigen::Quaterniond q_ned =
+        Eigen::Quaterniond(u(rng), u(rng), u(rng), u(rng)).normalized();
     const Eigen::Quaterniond q_enu = ned_to_enu(q_ned);
     const Eigen::Quaterniond broad = c.inverse() * q_ned;  // README: [0,1/sqrt2,1/sqrt2,0]^-1 (x) q
     EXPECT_NEAR(sim::angle_between(q_enu, broad), 0.0, 1e-6);

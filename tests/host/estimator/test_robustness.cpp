@@ -66,9 +66,15 @@ TEST(BadInput, GivenNanOrZeroOrInvalidMagnetometer_ThenSixAxisSampleAndTiltKept)
     int i = 0;
     const RunStats r = run(f, sim, traj, 30.0, 10.0, [&](ImuSample& s) {
       switch (i++ % 3) {
-        case 0: s.mag.x() = kNan; break;
-        case 1: s.mag.setZero(); break;
-        default: s.mag_valid = false; break;
+        case 0:
+          s.mag.x() = kNan;
+          break;
+        case 1:
+          s.mag.setZero();
+          break;
+        default:
+          s.mag_valid = false;
+          break;
       }
       return true;
     });

@@ -13,7 +13,9 @@ const Eigen::Quaterniond kLevel = Eigen::Quaterniond::Identity();
 TEST(Still, GivenStillNoisySensor_ThenKalmanFiltersDoNotDrift) {
   for (const char* name : {"mekf", "paper"}) {
     SensorSim sim;
-    sim.gyro_bias = [](double) -> Eigen::Vector3d { return Eigen::Vector3d(0.3, -0.2, 0.25) * kDeg; };
+    sim.gyro_bias = [](double) -> Eigen::Vector3d {
+      return Eigen::Vector3d(0.3, -0.2, 0.25) * kDeg;
+    };
     AnyFilter f = make_filter(name);
     const auto traj = still(quat_from_euler_zyx({5 * kDeg, -3 * kDeg, 40 * kDeg}));
     const RunStats r = run(f, sim, traj, 120.0, 20.0);
@@ -111,19 +113,25 @@ TEST(GyroBias, GivenBiasStep_ThenMekfEstimatesItAndPaperKeepsRollPitch) {
   // Slow manoeuvre with pauses: 20 s still, then gentle yaw/pitch motion.
   const Trajectory traj = [](double t) {
     const double m = t < 20 ? 0.0 : std::sin(2 * kPi * (t - 20) / 30.0);
-    return Truth{quat_from_euler_zyx({10 * kDeg * m, 15 * kDeg * m, 60 * kDeg * m}), Eigen::Vector3d::Zero()};
+    return Truth{quat_from_euler_zyx({10 * kDeg * m, 15 * kDeg * m, 60 * kDeg * m}),
+                 Eigen::Vector3d::Zero()};
   };
   {
     SensorSim sim;
-    sim.gyro_bias = [&](double t) -> Eigen::Vector3d { return t < 10 ? Eigen::Vector3d::Zero() : step; };
+    sim.gyro_bias = [&](double t) -> Eigen::Vector3d {
+      return t < 10 ? Eigen::Vector3d::Zero() : step;
+    };
     AnyFilter f = make_filter("mekf");
     const RunStats r = run(f, sim, traj, 180.0, 120.0);
-    EXPECT_LT((r.last.gyro_bias_radps - step).norm(), 0.1 * kDeg) << r.last.gyro_bias_radps.transpose() / kDeg;
+    EXPECT_LT((r.last.gyro_bias_radps - step).norm(), 0.1 * kDeg)
+        << r.last.gyro_bias_radps.transpose() / kDeg;
     EXPECT_LT(r.max_err_rad, 2.0 * kDeg);
   }
   {
     SensorSim sim;
-    sim.gyro_bias = [&](double t) -> Eigen::Vector3d { return t < 10 ? Eigen::Vector3d::Zero() : step; };
+    sim.gyro_bias = [&](double t) -> Eigen::Vector3d {
+      return t < 10 ? Eigen::Vector3d::Zero() : step;
+    };
     AnyFilter f = make_filter("paper");
     const RunStats r = run(f, sim, traj, 180.0, 30.0);
     EXPECT_LT(r.max_tilt_rad, 4.0 * kDeg);  // no bias state: lags by bias x time constant
@@ -133,7 +141,8 @@ TEST(GyroBias, GivenBiasStep_ThenMekfEstimatesItAndPaperKeepsRollPitch) {
 TEST(MagDisturbance, GivenMagnetNearby_ThenMekfHeadingStaysBoundedAndFlagsIt) {
   // From 30 s to 60 s a magnet adds a field of 60 % of the earth's, pointing east.
   const Trajectory traj = [](double t) {
-    return Truth{quat_from_euler_zyx({0, 0, 40 * kDeg * std::sin(2 * kPi * t / 25.0)}), Eigen::Vector3d::Zero()};
+    return Truth{quat_from_euler_zyx({0, 0, 40 * kDeg * std::sin(2 * kPi * t / 25.0)}),
+                 Eigen::Vector3d::Zero()};
   };
   auto disturb = [](double t) -> Eigen::Vector3d {
     return (t >= 30 && t < 60) ? Eigen::Vector3d(0, 0.3, 0) : Eigen::Vector3d::Zero();
@@ -190,8 +199,10 @@ Trajectory cart_trajectory() {
     const double period = 60.0, radius = 3.0;
     const double wz = 2 * kPi / period;
     const double yaw = -kPi / 2 + wz * t;
-    const double roll = 2.0 * kDeg * std::sin(2 * kPi * 0.7 * t) + 1.0 * kDeg * std::sin(2 * kPi * 1.9 * t);
-    const double pitch = 1.5 * kDeg * std::sin(2 * kPi * 0.5 * t + 1.0) + 0.8 * kDeg * std::sin(2 * kPi * 2.3 * t);
+    const double roll =
+        2.0 * kDeg * std::sin(2 * kPi * 0.7 * t) + 1.0 * kDeg * std::sin(2 * kPi * 1.9 * t);
+    const double pitch =
+        1.5 * kDeg * std::sin(2 * kPi * 0.5 * t + 1.0) + 0.8 * kDeg * std::sin(2 * kPi * 2.3 * t);
     // Centripetal acceleration v^2 / r toward the bed's centre: yaw grows, so the cart turns
     // right and the centre lies to its right, (-sin yaw, cos yaw, 0) in NED.
     const double ac = wz * wz * radius;
@@ -202,7 +213,9 @@ Trajectory cart_trajectory() {
 
 TEST(CartExperiment, GivenFlowerBedLoop_ThenGyroDivergesAndKalmanFiltersDoNot) {
   const auto traj = cart_trajectory();
-  auto drift = [](double t) -> Eigen::Vector3d { return Eigen::Vector3d(0.6, -0.5, 0.6) * kDeg * (1.0 + t / 60.0); };
+  auto drift = [](double t) -> Eigen::Vector3d {
+    return Eigen::Vector3d(0.6, -0.5, 0.6) * kDeg * (1.0 + t / 60.0);
+  };
   double gyro_final = 0;
   for (const char* name : {"gyro", "paper", "mekf"}) {
     SensorSim sim;

@@ -432,7 +432,8 @@ constexpr Status Mounting::validate() const {
   for (const auto& row : matrix) {
     int row_count = 0;
     for (std::size_t j = 0; j < 3; ++j) {
-      const int e = row[j];
+      // int8_t entries -1/0/+1 are numbers, not characters.
+      const int e = row[j];  // NOLINT(bugprone-signed-char-misuse)
       if (e < -1 || e > 1) return StatusCode::kInvalidArgument;
       if (e != 0) {
         ++row_count;
@@ -512,6 +513,8 @@ constexpr CalibratedSample calibrate(const Calibration& cal, const RawSample& ra
     const int sign = paper_sign(static_cast<Sensor>(k));
     for (std::size_t i = 0; i < 3; ++i) {
       for (std::size_t j = 0; j < 3; ++j) {
+        // int8_t entries -1/0/+1 are numbers, not characters.
+        // NOLINTNEXTLINE(bugprone-signed-char-misuse)
         const int e = cal.mounting.matrix[i][j];
         if (e == 0) continue;
         // The saturation bound is symmetric, so the negation is exact.

@@ -59,6 +59,9 @@ class [[nodiscard]] Status {
   constexpr Status() = default;
   constexpr Status(StatusCode code) : code_(code) {}  // NOLINT(google-explicit-constructor)
 
+  // Named like pw_status's Status::Ok(), against our function naming; renaming it would touch
+  // every caller in every part.
+  // NOLINTNEXTLINE(readability-identifier-naming)
   static constexpr Status Ok() { return Status{}; }
 
   [[nodiscard]] constexpr bool ok() const { return code_ == StatusCode::kOk; }
@@ -79,8 +82,9 @@ class [[nodiscard]] Result {
  public:
   constexpr Result(T value) : value_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
   constexpr Result(Status status) : status_(status) {      // NOLINT(google-explicit-constructor)
-    if (status_.ok()) { status_ = StatusCode::kInternal;     // an ok Status carries no value
-}
+    if (status_.ok()) {
+      status_ = StatusCode::kInternal;  // an ok Status carries no value
+    }
   }
   constexpr Result(StatusCode code) : Result(Status{code}) {}  // NOLINT
 

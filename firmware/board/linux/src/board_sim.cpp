@@ -31,12 +31,15 @@ Result<cal::Calibration> nominal_calibration_record(const SimOptions& opt) {
   in.accel_min = n.accel_min;
   in.mag_max = n.mag_max;
   in.mag_min = n.mag_min;
-  for (std::size_t i = 0; i < 3; ++i)
+  for (std::size_t i = 0; i < 3; ++i) {
     in.gyro_sensitivity_nv_per_dps[i] =
         static_cast<std::uint32_t>(std::lround(n.gyro_sensitivity_mv_per_dps[i] * 1e6));
-  for (std::size_t r = 0; r < 3; ++r)
-    for (std::size_t c = 0; c < 3; ++c)
+  }
+  for (std::size_t r = 0; r < 3; ++r) {
+    for (std::size_t c = 0; c < 3; ++c) {
       in.mounting.matrix[r][c] = static_cast<std::int8_t>(opt.sensors.mounting[r][c]);
+    }
+  }
   return cal::compute_calibration(in);
 }
 

@@ -42,6 +42,9 @@ void print_report(const ahrs::board::SimReport& r) {
 
 }  // namespace
 
+// CLI11_PARSE handles parse errors; what else could escape (std::bad_alloc while building the
+// option table) should terminate the program.
+// NOLINTNEXTLINE(bugprone-exception-escape)
 int main(int argc, char** argv) {
   using ahrs::board::SimOptions;
   SimOptions opt;
@@ -87,8 +90,9 @@ int main(int argc, char** argv) {
       return 2;
     }
     // An explicit --scenario wins over the file.
-    if (cli.count("--scenario") != 0)
+    if (cli.count("--scenario") != 0) {
       ahrs::hal::sim::parse_scenario_kind(scenario.c_str(), opt.scenario.kind);
+    }
   }
   if (seed) {
     opt.scenario.seed = *seed;

@@ -112,20 +112,23 @@ Status load_scenario_file(const std::string& path, SimOptions& opt, std::string&
     opt.sensors.seed = static_cast<std::uint64_t>(*s) + 1000;
   }
   if (!get_double(root, "g_mps2", sc.g_mps2, err) ||
-      !get_double(root, "heading_deg", sc.heading_deg, err))
+      !get_double(root, "heading_deg", sc.heading_deg, err)) {
     return fail("top level");
+  }
   if (const toml::table* t = root["still"].as_table()) {
     if (!get_double(*t, "duration_s", sc.still_duration_s, err) ||
         !get_double(*t, "roll_deg", sc.still_roll_deg, err) ||
-        !get_double(*t, "pitch_deg", sc.still_pitch_deg, err))
+        !get_double(*t, "pitch_deg", sc.still_pitch_deg, err)) {
       return fail("[still]");
+    }
   }
   if (const toml::table* t = root["turn"].as_table()) {
     if (!get_double(*t, "rate_dps", sc.turn_rate_dps, err) ||
         !get_double(*t, "angle_deg", sc.turn_angle_deg, err) ||
         !get_double(*t, "lead_in_s", sc.lead_in_s, err) ||
-        !get_double(*t, "lead_out_s", sc.lead_out_s, err))
+        !get_double(*t, "lead_out_s", sc.lead_out_s, err)) {
       return fail("[turn]");
+    }
   }
   if (const toml::table* t = root["cart"].as_table()) {
     if (!get_double(*t, "radius_m", sc.radius_m, err) ||
@@ -134,8 +137,9 @@ Status load_scenario_file(const std::string& path, SimOptions& opt, std::string&
         !get_double(*t, "lead_in_s", sc.lead_in_s, err) ||
         !get_double(*t, "lead_out_s", sc.lead_out_s, err) ||
         !get_double(*t, "roll_jitter_deg", sc.roll_jitter_deg, err) ||
-        !get_double(*t, "pitch_jitter_deg", sc.pitch_jitter_deg, err))
+        !get_double(*t, "pitch_jitter_deg", sc.pitch_jitter_deg, err)) {
       return fail("[cart]");
+    }
     if (sc.radius_m <= 0 || sc.speed_mps <= 0) {
       err = "radius_m and speed_mps must be > 0";
       return fail("[cart]");
@@ -144,24 +148,29 @@ Status load_scenario_file(const std::string& path, SimOptions& opt, std::string&
   if (const toml::table* t = root["field"].as_table()) {
     if (!get_double(*t, "strength_gauss", sc.field.strength_gauss, err) ||
         !get_double(*t, "dip_deg", sc.field.dip_deg, err) ||
-        !get_double(*t, "declination_deg", sc.field.declination_deg, err))
+        !get_double(*t, "declination_deg", sc.field.declination_deg, err)) {
       return fail("[field]");
+    }
   }
   hal::sim::SensorModelConfig& sm = opt.sensors;
   if (!get_triad(root, "gyro", "sensitivity_mv_per_dps", "bias_dps", "noise_dps_per_sqrt_hz",
-                 sm.gyro, err))
+                 sm.gyro, err)) {
     return fail("[gyro]");
+  }
   if (const toml::table* t = root["gyro"].as_table()) {
     if (!get_vec3(*t, "drift_dps_per_s", sm.gyro_drift_dps_per_s, err) ||
-        !get_double(*t, "bias_walk_dps_per_sqrt_s", sm.gyro_bias_walk_dps_per_sqrt_s, err))
+        !get_double(*t, "bias_walk_dps_per_sqrt_s", sm.gyro_bias_walk_dps_per_sqrt_s, err)) {
       return fail("[gyro]");
+    }
   }
   if (!get_triad(root, "accel", "sensitivity_v_per_g", "bias_g", "noise_g_per_sqrt_hz", sm.accel,
-                 err))
+                 err)) {
     return fail("[accel]");
+  }
   if (!get_triad(root, "mag", "sensitivity_v_per_gauss", "bias_gauss", "noise_gauss_per_sqrt_hz",
-                 sm.mag, err))
+                 sm.mag, err)) {
     return fail("[mag]");
+  }
   if (const toml::table* t = root["mounting"].as_table()) {
     hal::sim::Mat3 m{};
     if (!get_mat3(*t, "matrix", m, err)) return fail("[mounting]");

@@ -24,10 +24,12 @@ struct CanFrame {
   std::uint64_t timestamp_us = 0;  ///< receive time (monotonic), 0 when unknown; ignored on send
 
   friend constexpr bool operator==(const CanFrame& a, const CanFrame& b) {
-    if (a.id != b.id || a.extended != b.extended || a.remote != b.remote || a.dlc != b.dlc)
+    if (a.id != b.id || a.extended != b.extended || a.remote != b.remote || a.dlc != b.dlc) {
       return false;
-    for (std::size_t i = 0; i < a.dlc && i < 8; ++i)
+    }
+    for (std::size_t i = 0; i < a.dlc && i < 8; ++i) {
       if (a.data[i] != b.data[i]) return false;
+    }
     return true;
   }
 };
@@ -52,8 +54,9 @@ class CanBus {
   /// bad id or dlc > 8.
   Status send(const CanFrame& frame) {
     if (frame.dlc > 8) return StatusCode::kInvalidArgument;
-    if (frame.id > (frame.extended ? kCanMaxExtendedId : kCanMaxStandardId))
+    if (frame.id > (frame.extended ? kCanMaxExtendedId : kCanMaxStandardId)) {
       return StatusCode::kInvalidArgument;
+    }
     return DoSend(frame);
   }
 

@@ -35,8 +35,9 @@ class FlashPage {
   /// Programs `data` at `offset` (the region should be erased). kOutOfRange past the end,
   /// kDataLoss when the verify-after-write fails.
   Status program(std::size_t offset, std::span<const std::byte> data) {
-    if (offset > size_bytes() || data.size() > size_bytes() - offset)
+    if (offset > size_bytes() || data.size() > size_bytes() - offset) {
       return StatusCode::kOutOfRange;
+    }
     return DoProgram(offset, data);
   }
 

@@ -153,8 +153,8 @@ class MekfFilter {
   Eigen::Vector3d lp_z2_ = Eigen::Vector3d::Zero();
   double lp_dt_ = -1.0;  // dt the coefficients below were computed for
   double lp_b0_ = 0.0, lp_b1_ = 0.0, lp_b2_ = 0.0, lp_a1_ = 0.0, lp_a2_ = 0.0;
-  Eigen::Vector3d sum_m_n_ = Eigen::Vector3d::Zero();   // sum of C_nb m_b
-  double sum_fdev2_ = 0.0;  // sum of (|f| - g)^2
+  Eigen::Vector3d sum_m_n_ = Eigen::Vector3d::Zero();  // sum of C_nb m_b
+  double sum_fdev2_ = 0.0;                             // sum of (|f| - g)^2
   double sum_w2_dt_ = 0.0;  // sum of |w|^2 dt (gyro scale-factor process noise)
   double window_s_ = 0.0;
   int n_f_ = 0;

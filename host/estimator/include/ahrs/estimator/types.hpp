@@ -17,25 +17,25 @@ namespace ahrs::est {
 
 /// One timestamped IMU sample in the body (sensor) frame. dt is taken from successive t_s.
 struct ImuSample {
-  double t_s = 0.0;                                       ///< time stamp, seconds, increasing
-  Eigen::Vector3d accel_mps2 = Eigen::Vector3d::Zero();   ///< specific force, m/s^2 (at rest: -g
-                                                          ///< along the down axis, i.e. +9.81 up)
-  Eigen::Vector3d gyro_radps = Eigen::Vector3d::Zero();   ///< angular rate, rad/s (bias included)
-  Eigen::Vector3d mag = Eigen::Vector3d::Zero();          ///< magnetic field, any fixed unit
-                                                          ///< (gauss, uT); all-zero = absent
+  double t_s = 0.0;                                      ///< time stamp, seconds, increasing
+  Eigen::Vector3d accel_mps2 = Eigen::Vector3d::Zero();  ///< specific force, m/s^2 (at rest: -g
+                                                         ///< along the down axis, i.e. +9.81 up)
+  Eigen::Vector3d gyro_radps = Eigen::Vector3d::Zero();  ///< angular rate, rad/s (bias included)
+  Eigen::Vector3d mag = Eigen::Vector3d::Zero();         ///< magnetic field, any fixed unit
+                                                         ///< (gauss, uT); all-zero = absent
   bool mag_valid = true;  ///< false: no magnetometer in this sample (6-axis operation)
 };
 
 /// Status bits of the last update.
 struct Flags {
-  bool initialised = false;     ///< attitude initialised from accelerometer (+ magnetometer)
-  bool at_rest = false;         ///< rest detected (gyro and accelerometer steady)
-  bool mag_disturbed = false;   ///< magnetometer rejected as disturbed (norm/dip off reference)
-  bool accel_rejected = false;  ///< accelerometer not used (manoeuvre: |f| far from g)
-  bool gated = false;           ///< a measurement failed the Mahalanobis innovation gate
-  bool reinitialised = false;   ///< this sample (re)initialised the filter (start, long gap)
-  bool sample_rejected = false; ///< this sample was rejected (non-finite values, dt <= 0)
-  bool mag_used = false;        ///< the magnetometer corrected heading in this sample
+  bool initialised = false;      ///< attitude initialised from accelerometer (+ magnetometer)
+  bool at_rest = false;          ///< rest detected (gyro and accelerometer steady)
+  bool mag_disturbed = false;    ///< magnetometer rejected as disturbed (norm/dip off reference)
+  bool accel_rejected = false;   ///< accelerometer not used (manoeuvre: |f| far from g)
+  bool gated = false;            ///< a measurement failed the Mahalanobis innovation gate
+  bool reinitialised = false;    ///< this sample (re)initialised the filter (start, long gap)
+  bool sample_rejected = false;  ///< this sample was rejected (non-finite values, dt <= 0)
+  bool mag_used = false;         ///< the magnetometer corrected heading in this sample
 };
 
 /// Running counters since construction or reset().
@@ -88,36 +88,36 @@ struct FilterConfig {
                                     ///< per sqrt(s)): the tilt variance grows by (this |w|)^2 dt
   double gyro_bias_rw_radps2_rthz = 5e-6;  ///< bias random walk, rad/s^2/sqrt(Hz)
   double gyro_bias_init_std_radps = 0.02;  ///< initial bias uncertainty (1 sigma), rad/s
-  double accel_bias_gain = 0.1;   ///< scale of the accelerometer update's gain on the bias (the
-                                  ///< low-passed measurement lags; a full gain oscillates)
-  double accel_std_mps2 = 0.1;    ///< noise of the low-passed NED specific force, m/s^2
+  double accel_bias_gain = 0.1;  ///< scale of the accelerometer update's gain on the bias (the
+                                 ///< low-passed measurement lags; a full gain oscillates)
+  double accel_std_mps2 = 0.1;   ///< noise of the low-passed NED specific force, m/s^2
   double accel_lp_tau_s = 2.0;   ///< time constant of the NED-frame accelerometer low-pass, s (the
                                  ///< mean of a bounded motion's acceleration is zero)
-  double mag_heading_std_rad = 0.4;  ///< heading measurement noise from the magnetometer, rad
-  double accel_reject_mps2 = 2.0;    ///< | |f| - g | above this: accelerometer not used
-  double gate_sigma = 5.0;           ///< Mahalanobis gate (sqrt of chi^2), in sigmas
-  double mag_norm_tol = 0.1;         ///< relative field-norm deviation tolerated
-  double mag_dip_tol_rad = 0.175;    ///< dip deviation tolerated (10 deg)
-  double mag_reject_timeout_s = 60;  ///< after this long disturbed, accept a new steady field
-  double mag_new_time_s = 20;        ///< a new field must be steady this long to be accepted
-  double mag_ref_tau_s = 30;         ///< time constant of the slow reference (norm, dip) tracking
-  double update_period_s = 0.01;     ///< measurement updates run at this period (samples between
-                                     ///< are averaged in the NED frame); 0: every sample
-  double rest_gyro_th_radps = 0.035;  ///< rest: gyro deviation from its low-pass, and low-passed
-                                      ///< rate minus bias estimate, below this (2 deg/s)
+  double mag_heading_std_rad = 0.4;    ///< heading measurement noise from the magnetometer, rad
+  double accel_reject_mps2 = 2.0;      ///< | |f| - g | above this: accelerometer not used
+  double gate_sigma = 5.0;             ///< Mahalanobis gate (sqrt of chi^2), in sigmas
+  double mag_norm_tol = 0.1;           ///< relative field-norm deviation tolerated
+  double mag_dip_tol_rad = 0.175;      ///< dip deviation tolerated (10 deg)
+  double mag_reject_timeout_s = 60;    ///< after this long disturbed, accept a new steady field
+  double mag_new_time_s = 20;          ///< a new field must be steady this long to be accepted
+  double mag_ref_tau_s = 30;           ///< time constant of the slow reference (norm, dip) tracking
+  double update_period_s = 0.01;       ///< measurement updates run at this period (samples between
+                                       ///< are averaged in the NED frame); 0: every sample
+  double rest_gyro_th_radps = 0.035;   ///< rest: gyro deviation from its low-pass, and low-passed
+                                       ///< rate minus bias estimate, below this (2 deg/s)
   double rest_rate_th_radps = 0.0035;  ///< rest: the low-passed rate stays within this of its value
                                        ///< at the start of the rest (0.2 deg/s): a slow swing's
                                        ///< turning point is not a rest
-  double mag_init_time_s = 5.0;       ///< after (re)initialisation the magnetic reference is learned
-                                      ///< afresh for this long (every field accepted)
-  double rest_accel_th_mps2 = 0.5;    ///< rest: accelerometer deviation from its low-pass below this
-  double rest_min_time_s = 1.5;       ///< rest declared after the conditions hold this long
+  double mag_init_time_s = 5.0;     ///< after (re)initialisation the magnetic reference is learned
+                                    ///< afresh for this long (every field accepted)
+  double rest_accel_th_mps2 = 0.5;  ///< rest: accelerometer deviation from its low-pass below this
+  double rest_min_time_s = 1.5;     ///< rest declared after the conditions hold this long
   double rest_bias_reopen_std_radps = 0.01;  ///< at the onset of each rest the bias variance grows
                                              ///< by this squared: a rest re-learns the bias
   double rest_bias_std_radps = 0.002;  ///< noise of the "rate is zero" bias measurement at rest
-  bool mag_enabled = true;           ///< false: 6-axis operation even when a magnetometer is given
-  bool bias_estimation = true;       ///< false: bias state frozen at zero
-  bool rest_detection = true;        ///< rest detection boosts bias learning
+  bool mag_enabled = true;      ///< false: 6-axis operation even when a magnetometer is given
+  bool bias_estimation = true;  ///< false: bias state frozen at zero
+  bool rest_detection = true;   ///< rest detection boosts bias learning
 };
 
 }  // namespace ahrs::est

@@ -48,6 +48,7 @@ struct LinkStats {
   std::uint64_t disconnects = 0;         ///< device/interface losses
   std::uint64_t reconnects = 0;          ///< recoveries
   double outage_s = 0.0;                 ///< total time without link, s (closed outages)
+  std::int64_t down_since_us = 0;        ///< start of the current outage (valid while !up)
   std::uint64_t can_kernel_drops = 0;    ///< SO_RXQ_OVFL (CAN)
   std::uint64_t can_bad_size = 0;        ///< reads not of CAN_MTU bytes (CAN)
   std::uint64_t log_malformed = 0;       ///< malformed log lines (logs)

@@ -71,8 +71,9 @@ class Reg {
 
  private:
   volatile std::uint32_t* ptr() const {
-    return reinterpret_cast<volatile std::uint32_t*>(
-        address_);  // NOLINT(performance-no-int-to-ptr)
+    // A peripheral register's documented address becomes a pointer: that is what MMIO is.
+    // NOLINTNEXTLINE(performance-no-int-to-ptr)
+    return reinterpret_cast<volatile std::uint32_t*>(address_);
   }
   std::uintptr_t address_;
 };
