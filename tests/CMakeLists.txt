@@ -8,14 +8,6 @@ include(GoogleTest)
 # CAN), integration, bench.
 function(ahrs_add_gtest name)
   cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
-  # TEMPORARY while parts land in parallel: a test whose sources are not all there yet is left out
-  # with a warning instead of breaking everybody's configure.
-  foreach(_src ${T_SOURCES})
-    if(NOT IS_ABSOLUTE ${_src} AND NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_src})
-      message(WARNING "test ${name}: ${_src} missing, test left out")
-      return()
-    endif()
-  endforeach()
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main GTest::gmock ahrs_warnings)
   target_compile_definitions(${name} PRIVATE AHRS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

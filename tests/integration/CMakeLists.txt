@@ -67,6 +67,12 @@ if(TARGET ahrs-board-sim AND TARGET ahrs)
               --form ${_form} --duration 40
       LABELS integration TIMEOUT 180)
   endforeach()
+  # Board -> pty -> corrupting relay (seeded, logged faults in 5 % of frames) -> pty -> ahrs run:
+  # no faulted frame accepted, every fault counted, attitude as e2e_serial_checked.
+  ahrs_add_script_test(e2e_serial_corrupted
+    COMMAND ${AHRS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_serial_corrupted.py ${_e2e_bins}
+            --duration 40
+    LABELS integration TIMEOUT 180)
   # Board -> vcan0 -> ahrs run; candump capture -> ahrs replay; canplayer -> vcan0 -> ahrs run.
   ahrs_add_script_test(e2e_can_live_replay_player
     COMMAND ${AHRS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_can_e2e.py ${_e2e_bins} --duration 30

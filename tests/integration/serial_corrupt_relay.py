@@ -15,6 +15,9 @@ checksum (no '$', '*', ',', 'N', CR or LF is created or destroyed):
   insert    1..8 garbage bytes inserted inside a value, their XOR non-zero
   delete    1..3 hex digits deleted from one value, their XOR non-zero
   drop      the whole frame dropped (a lost sample, nothing to reject)
+  swap      (only on request, --kinds) two adjacent different digits of a value swapped: the
+            NMEA XOR checksum cannot detect it, so the host must accept a wrong frame; used to
+            show that the test's checks do fail when a wrong frame gets through
 
 Independently, with probability --fraction / 2, 1..16 garbage bytes (no '$', CR, LF) are inserted
 between two sentences (counted by the host as garbage bytes, no sample lost).
@@ -22,7 +25,9 @@ between two sentences (counted by the host as garbage bytes, no sample lost).
 Every fault is written to --log as one JSON line as it happens ({"counter": c, "kind": k, ...});
 a final {"summary": {...}} line follows at the end of the input. After the end of the input
 (the board exited) the relay keeps the output pty open for --linger-s seconds, so that the host
-reads everything, then exits; SIGTERM/SIGINT end it at once.
+reads everything, then exits; SIGTERM/SIGINT end it at once. With --wait-go it discards its
+input until SIGUSR1 (whole lines only), so that the host sees no partial first line and the
+output pty's buffer never fills while nobody reads it.
 """
 
 import argparse
@@ -95,6 +100,14 @@ def corrupt(frame, rng, kinds):
             if xor(frame[i:i + n]) != 0:
                 break
         return frame[:i] + frame[i + n:], kind, {"offset": i, "deleted": n}
+    if kind == "swap":  # NOT in the default set: the XOR checksum cannot see a transposition
+        for _ in range(100):
+            i = rng.randrange(s, e - 1)
+            if frame[i] != frame[i + 1]:
+                out = bytearray(frame)
+                out[i], out[i + 1] = frame[i + 1], frame[i]
+                return bytes(out), kind, {"offset": i}
+        return frame, kind, {"offset": None}
     return None, "drop", {}
 
 
@@ -119,12 +132,17 @@ def main():
     ap.add_argument("--start-counter", type=int, default=500)
     ap.add_argument("--kinds", default="bitflip,insert,delete,drop")
     ap.add_argument("--linger-s", type=float, default=30.0)
+    ap.add_argument("--wait-go", action="store_true",
+                    help="discard the input until SIGUSR1 (sent once the host has opened the "
+                    "output pty), then forward from 0.5 s later on")
     a = ap.parse_args()
     kinds = a.kinds.split(",")
 
     stop = []
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    go_at = [None if a.wait_go else 0.0]
+    signal.signal(signal.SIGUSR1, lambda *_: go_at.__setitem__(0, time.monotonic() + 0.5))
 
     fin = os.open(a.inp, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
     tty.setraw(fin)
@@ -135,7 +153,7 @@ def main():
 
     rng = random.Random(a.seed)
     log = open(a.log, "w")
-    counts = {k: 0 for k in ["bitflip", "insert", "delete", "drop"]}
+    counts = {k: 0 for k in ["bitflip", "insert", "delete", "drop", "swap"]}
     counts.update(frames=0, garbage_between_bytes=0, garbage_between_runs=0, forwarded_bytes=0)
     buf = b""
     eof = False
@@ -158,6 +176,10 @@ def main():
             eof = True
             chunk = b""
         buf += chunk
+        if go_at[0] is None or time.monotonic() < go_at[0]:
+            nl = buf.rfind(b"\n")  # not forwarding yet: keep only a partial last line
+            buf = buf[nl + 1:]
+            continue
         out = bytearray()
         while True:
             nl = buf.find(b"\n")
@@ -173,6 +195,8 @@ def main():
                 if len(fields) == 12:  # $GPADC + 9 codes + counter + N: checked form
                     counts["frames"] += 1
                     counter = int(fields[10], 16)
+                    counts.setdefault("first_counter", counter)
+                    counts["last_counter"] = counter
                     if counter >= a.start_counter and rng.random() < a.fraction / 2:
                         g = bytes(rng.choice(SAFE_GARBAGE) for _ in range(rng.randint(1, 16)))
                         out += g

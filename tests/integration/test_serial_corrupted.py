@@ -32,7 +32,7 @@ from test_serial_e2e import RATE_HZ, STILL_S, TOLERANCE_MAX_DEG, TOLERANCE_RMSE_
 
 RELAY = os.path.join(e2e.HERE, "serial_corrupt_relay.py")
 FRACTION = 0.05
-START_COUNTER = 500  # faults from 5 s on: the host has surely opened its port by then
+START_COUNTER = 800  # faults from 8 s on: the host is past its start-up (still period) by then
 
 
 def parse_summary(text):
@@ -58,6 +58,8 @@ def main():
     ap.add_argument("--ahrs", required=True)
     ap.add_argument("--duration", type=float, default=40.0)
     ap.add_argument("--seed", type=int, default=20261213)
+    ap.add_argument("--kinds", default="bitflip,insert,delete,drop",
+                    help="the relay's fault kinds (add 'swap' to see the checks fail)")
     a = ap.parse_args()
 
     w = e2e.workdir("serial-corrupted")
@@ -76,10 +78,27 @@ def main():
     board_pty = e2e.wait_pty(board)
     relay = e2e.Proc("relay", [sys.executable, RELAY, "--in", board_pty, "--log", faults,
                                "--seed", a.seed, "--fraction", FRACTION, "--start-counter",
-                               START_COUNTER, "--linger-s", 60], w)
+                               START_COUNTER, "--linger-s", 60, "--wait-go", "--kinds", a.kinds], w)
     host_pty = e2e.wait_pty(relay)
     host = e2e.Proc("host", [a.ahrs, "run", "--serial", host_pty, "--baud", "115200",
                              "--calibration", cal, "--out", est, "--format", "csv"], w)
+
+    def host_has_pty():
+        try:
+            fds = os.listdir(f"/proc/{host.p.pid}/fd")
+        except FileNotFoundError:
+            return False
+        for fd in fds:
+            try:
+                if os.readlink(f"/proc/{host.p.pid}/fd/{fd}") == host_pty:
+                    return True
+            except OSError:
+                pass
+        e2e.check(host.alive(), f"ahrs run ended early (rc {host.p.returncode}): "
+                  f"{host.stderr_text()}")
+        return False
+    e2e.wait_for(host_has_pty, 20, f"ahrs run to open {host_pty}")
+    relay.send(signal.SIGUSR1)  # the relay forwards from now on (0.5 s later: after the flush)
     rc = board.wait(a.duration + 60)
     e2e.check(rc is not None, f"the board did not end within {a.duration + 60} s")
     e2e.check(rc == 0, f"the board exited with {rc}: {board.stderr_text()}")
@@ -116,9 +135,8 @@ def main():
             f"{summary['bitflip']}, insert {summary['insert']}, delete {summary['delete']}), "
             f"dropped {len(dropped)}, garbage between frames {summary['garbage_between_bytes']} "
             f"bytes in {summary['garbage_between_runs']} runs")
-    e2e.check(len(hit) >= 0.02 * summary["frames"] and summary["bitflip"] >= 5 and
-              summary["insert"] >= 5 and summary["delete"] >= 5 and len(dropped) >= 5 and
-              summary["garbage_between_runs"] >= 5,
+    e2e.check(len(hit) >= 0.02 * summary["frames"] and summary["garbage_between_runs"] >= 5 and
+              all(summary[k] >= 5 for k in a.kinds.split(",")),
               f"too few faults for a meaningful test: {summary}")
 
     # (a) The host's output rows: never a damaged or dropped counter; exactly the others.
@@ -141,8 +159,12 @@ def main():
     for (pc, _), (c, lost) in zip(rows, rows[1:]):
         e2e.check(lost == c - pc - 1, f"row {c}: lost {lost}, but {c - pc - 1} counters are "
                   f"missing since {pc}")
-    e2e.check(lastc >= sent[-1] - 1, f"the host's last row is {lastc}, the board sent up to "
-              f"{sent[-1]}")
+    # The board's last frame or so may still sit in its UART model at its exit (not on the wire):
+    # the host must have output the last frame the relay forwarded.
+    last_fwd = max(c for c in range(summary["first_counter"], summary["last_counter"] + 1)
+                   if c not in hit)
+    e2e.check(lastc == last_fwd, f"the host's last row is {lastc}, the relay forwarded up to "
+              f"{last_fwd} (board: {sent[-1]})")
 
     # (b) The host's counters account for every fault.
     s = parse_summary(herr)

@@ -37,7 +37,6 @@ const Estimate& GyroFilter::update(const ImuSample& s) {
       break;
   }
   est_.t_s = s.t_s;
-  est_.euler_rad = euler_zyx(est_.q_nb);
   return est_;
 }
 

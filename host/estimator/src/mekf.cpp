@@ -61,10 +61,9 @@ void MekfFilter::reset() {
   q_ = Eigen::Quaterniond::Identity();
   bias_.setZero();
   p_.setZero();
+  dx_.setZero();
   sum_c_dt_.setZero();
-  sum_f_n_.setZero();
   sum_m_n_.setZero();
-  sum_fdev2_ = 0.0;
   sum_w2_dt_ = 0.0;
   window_s_ = 0.0;
   n_f_ = n_m_ = 0;
@@ -94,9 +93,7 @@ void MekfFilter::initialise(const ImuSample& s, bool use_mag, bool keep_bias) {
     p_.diagonal().tail<3>().setConstant(std::max(b0 * b0, kVarFloor));
   }
   sum_c_dt_.setZero();
-  sum_f_n_.setZero();
   sum_m_n_.setZero();
-  sum_fdev2_ = 0.0;
   sum_w2_dt_ = 0.0;
   window_s_ = 0.0;
   n_f_ = n_m_ = 0;
@@ -143,11 +140,7 @@ const Estimate& MekfFilter::update(const ImuSample& s) {
   sum_c_dt_.noalias() += c * dt;
   window_s_ += dt;
   time_since_init_s_ += dt;
-  const Eigen::Vector3d f_n = c * s.accel_mps2;
-  sum_f_n_ += f_n;
-  lowpass_accel(f_n, dt);
-  const double fdev = s.accel_mps2.norm() - cfg_.gravity_mps2;
-  sum_fdev2_ += fdev * fdev;
+  lowpass_accel(c * s.accel_mps2, dt);
   sum_w2_dt_ += s.gyro_radps.squaredNorm() * dt;
   ++n_f_;
   if (use_mag) {
@@ -164,13 +157,16 @@ const Estimate& MekfFilter::update(const ImuSample& s) {
     // rate stays constant since the rest began (a slow swing's turning point has a small but
     // changing rate) and lies near the bias estimate (or within 3 sigma of it while the bias is
     // still uncertain).
-    const double rate_th =
-        std::max(cfg_.rest_gyro_th_radps, 3.0 * std::sqrt(p_.block<3, 3>(3, 3).trace() / 3.0));
-    const bool still = (s.gyro_radps - gyro_lp_).norm() < cfg_.rest_gyro_th_radps &&
-                       (gyro_lp_ - bias_).norm() < rate_th &&
-                       (s.accel_mps2 - acc_lp_).norm() < cfg_.rest_accel_th_mps2;
+    // All comparisons on squared norms (no square root per sample).
+    const double gyro_th2 = cfg_.rest_gyro_th_radps * cfg_.rest_gyro_th_radps;
+    const double rate_th2 = std::max(gyro_th2, 3.0 * p_.block<3, 3>(3, 3).trace());  // (3 sigma)^2
+    const bool still =
+        (s.gyro_radps - gyro_lp_).squaredNorm() < gyro_th2 &&
+        (gyro_lp_ - bias_).squaredNorm() < rate_th2 &&
+        (s.accel_mps2 - acc_lp_).squaredNorm() < cfg_.rest_accel_th_mps2 * cfg_.rest_accel_th_mps2;
     if (!still || rest_time_s_ == 0.0 ||
-        (gyro_lp_ - rest_anchor_).norm() > cfg_.rest_rate_th_radps) {
+        (gyro_lp_ - rest_anchor_).squaredNorm() >
+            cfg_.rest_rate_th_radps * cfg_.rest_rate_th_radps) {
       rest_anchor_ = gyro_lp_;
       rest_time_s_ = still ? dt : 0.0;
     } else {
@@ -236,21 +232,22 @@ void MekfFilter::measurement_update(double t) {
   est_.flags.gated = false;
   est_.flags.accel_rejected = false;
   est_.flags.mag_used = false;
-  if (n_f_ > 0) update_accel(acc_lp_n_, std::sqrt(sum_fdev2_ / n_f_));
+  if (n_f_ > 0) update_accel(acc_lp_n_);
   if (n_m_ > 0) update_mag(sum_m_n_ / n_m_, t);
   if (cfg_.bias_estimation && est_.flags.at_rest) update_rest();
+  // Sequential updates: each one's innovation is taken relative to the corrections before it
+  // (y - H dx), and the sum is injected once per window.
+  if (!dx_.isZero(0.0)) inject(dx_);
+  dx_.setZero();
 
   sum_c_dt_.setZero();
-  sum_f_n_.setZero();
   sum_m_n_.setZero();
-  sum_fdev2_ = 0.0;
   sum_w2_dt_ = 0.0;
   window_s_ = 0.0;
   n_f_ = n_m_ = 0;
 }
 
-void MekfFilter::update_accel(const Eigen::Vector3d& f_n, double dev_rms) {
-  (void)dev_rms;
+void MekfFilter::update_accel(const Eigen::Vector3d& f_n) {
   const double fn = f_n.norm();
   if (!(fn > 0.0) || std::abs(fn - cfg_.gravity_mps2) > cfg_.accel_reject_mps2) {
     est_.flags.accel_rejected = true;
@@ -258,7 +255,8 @@ void MekfFilter::update_accel(const Eigen::Vector3d& f_n, double dev_rms) {
     return;
   }
   const double gm = cfg_.gravity_mps2;
-  const Eigen::Vector2d y = gm * f_n.head<2>() / fn;  // innovation (prediction is 0)
+  // Innovation (prediction is 0, minus H dx of the corrections already made this window).
+  const Eigen::Vector2d y = gm * f_n.head<2>() / fn - Eigen::Vector2d(gm * dx_(1), -gm * dx_(0));
   Eigen::Matrix<double, 2, 6> h = Eigen::Matrix<double, 2, 6>::Zero();
   h(0, 1) = gm;
   h(1, 0) = -gm;
@@ -281,7 +279,7 @@ void MekfFilter::update_accel(const Eigen::Vector3d& f_n, double dev_rms) {
   k.bottomRows<3>() *= cfg_.accel_bias_gain;
   const Vec6 dx = k * y;
   joseph<2>(p_, k, Eigen::Matrix<double, 2, 6>(h * p_), s);
-  inject(dx);
+  dx_ += dx;
 }
 
 void MekfFilter::update_mag(const Eigen::Vector3d& m_n, double t) {
@@ -340,7 +338,7 @@ void MekfFilter::update_mag(const Eigen::Vector3d& m_n, double t) {
   est_.flags.mag_disturbed = false;
 
   // Heading-only update: measured azimuth of the horizontal field vs. the declination.
-  const double y = wrap_pi(cfg_.declination_rad - std::atan2(m_n.y(), m_n.x()));
+  const double y = wrap_pi(cfg_.declination_rad - std::atan2(m_n.y(), m_n.x()) - dx_(2));
   const double sh = cfg_.mag_heading_std_rad;
   double r = sh * sh;
   double s = p_(2, 2) + r;
@@ -358,13 +356,13 @@ void MekfFilter::update_mag(const Eigen::Vector3d& m_n, double t) {
   k(1) = 0.0;
   const Vec6 dx = k * y;
   joseph<1>(p_, k, Eigen::Matrix<double, 1, 6>(p_.row(2)), Eigen::Matrix<double, 1, 1>(s));
-  inject(dx);
+  dx_ += dx;
   est_.flags.mag_used = true;
 }
 
 void MekfFilter::update_rest() {
   // At rest the low-passed gyro measures the bias: z = gyro_lp - b_hat = db + v.
-  const Eigen::Vector3d y = gyro_lp_ - bias_;
+  const Eigen::Vector3d y = gyro_lp_ - bias_ - dx_.tail<3>();
   // H = [0 I]: HP is the bottom rows of P.
   const double sr = cfg_.rest_bias_std_radps;
   const Eigen::Matrix3d r = Eigen::Matrix3d::Identity() * (sr * sr);
@@ -372,7 +370,7 @@ void MekfFilter::update_rest() {
   const Eigen::Matrix<double, 6, 3> k = p_.rightCols<3>() * s.inverse();
   const Vec6 dx = k * y;
   joseph<3>(p_, k, Eigen::Matrix<double, 3, 6>(p_.bottomRows<3>()), s);
-  inject(dx);
+  dx_ += dx;
 }
 
 void MekfFilter::inject(const Eigen::Matrix<double, 6, 1>& dx) {
@@ -388,7 +386,6 @@ void MekfFilter::inject(const Eigen::Matrix<double, 6, 1>& dx) {
 
 void MekfFilter::publish() {
   est_.q_nb = q_;
-  est_.euler_rad = euler_zyx(q_);
   est_.gyro_bias_radps = bias_;
   est_.attitude_cov_rad2 = p_.block<3, 3>(0, 0);
   est_.attitude_cov_rad2.diagonal().array() +=

@@ -178,7 +178,6 @@ const Estimate& PaperFilter::update(const ImuSample& s) {
 
 void PaperFilter::publish() {
   est_.q_nb = Eigen::Quaterniond(x_(0), x_(1), x_(2), x_(3));
-  est_.euler_rad = euler_zyx(est_.q_nb);
   // Attitude error e (NED rotation vector) = 2 vec(q (x) q_hat*): linear in q, G = rows 1..3 of
   // right_mat(q_hat*), so cov(e) = 4 G P G^T.
   const Eigen::Matrix4d rm = detail::right_mat(x_(0), -x_(1), -x_(2), -x_(3));

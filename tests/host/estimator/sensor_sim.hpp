@@ -118,9 +118,9 @@ inline RunStats run(AnyFilter& f, SensorSim& sim, const Trajectory& traj, double
     ImuSample s = sim.sample(traj, t);
     if (hook && !hook(s)) continue;
     const Estimate& e = f.update(s);
-    if (!e.q_nb.coeffs().allFinite() || !e.euler_rad.allFinite()) r.finite = false;
+    if (!e.q_nb.coeffs().allFinite() || !e.euler_rad().allFinite()) r.finite = false;
     if (std::abs(e.q_nb.norm() - 1.0) > 1e-9) r.unit = false;
-    if (!(e.euler_rad.z() > -kPi && e.euler_rad.z() <= kPi)) r.yaw_in_range = false;
+    if (!(e.euler_rad().z() > -kPi && e.euler_rad().z() <= kPi)) r.yaw_in_range = false;
     const Eigen::Quaterniond qt = traj(t).q_nb;
     const double err = angle_between(e.q_nb, qt);
     if (t >= settle_s) {

@@ -1,6 +1,6 @@
 // Real data: the ten BROAD trials (../shared/data/broad). Requires the data; skipped without it.
-//  - the default filter beats VQF's published total and heading figures (mean RMSE) and stays
-//    at its measured inclination level;
+//  - the default filter beats VQF's published total, heading and inclination figures (mean
+//    RMSE);
 //  - a replay of trial 01 against the committed change-indication file
 //    tests/host/estimator/data/broad01_mekf.csv (regenerate: AHRS_UPDATE_GOLDEN=1).
 #include <gtest/gtest.h>
@@ -35,9 +35,8 @@ TEST(Broad, GivenTenTrials_ThenDefaultFilterBeatsVqf) {
   std::printf("  %-44s %6.2f %6.2f %6.2f\n", "mean (VQF: 3.03 2.89 0.76)", t / n, h / n, i / n);
   EXPECT_LT(t / n, 3.03);
   EXPECT_LT(h / n, 2.89);
-  // VQF's inclination is 0.76; this filter measures 0.761 (docs/estimator.md): the target is not
-  // reached yet, so the test guards the present level against regressions.
-  EXPECT_LT(i / n, 0.77);
+  // VQF's inclination is 0.76; this filter measures 0.758 (docs/estimator.md).
+  EXPECT_LT(i / n, 0.76);
 }
 
 TEST(Broad, GivenTrial01_ThenReplayMatchesCommittedChangeIndicationFile) {

@@ -129,7 +129,7 @@ class MekfFilter {
  private:
   void initialise(const ImuSample& s, bool use_mag, bool keep_bias);
   void measurement_update(double dt_window_s);
-  void update_accel(const Eigen::Vector3d& f_n_mean, double dev_rms_mps2);
+  void update_accel(const Eigen::Vector3d& f_n_lowpassed);
   void update_mag(const Eigen::Vector3d& m_n_mean, double window_s);
   void update_rest();
   void inject(const Eigen::Matrix<double, 6, 1>& dx);
@@ -143,9 +143,10 @@ class MekfFilter {
   Eigen::Quaterniond q_ = Eigen::Quaterniond::Identity();  // body -> NED
   Eigen::Vector3d bias_ = Eigen::Vector3d::Zero();         // gyro bias, body, rad/s
   Mat6 p_ = Mat6::Zero();                                  // error covariance
+  // Error-state correction accumulated over the sequential updates of one window, injected once.
+  Eigen::Matrix<double, 6, 1> dx_ = Eigen::Matrix<double, 6, 1>::Zero();
   // Accumulators over the current update window (reset after each measurement update).
   Eigen::Matrix3d sum_c_dt_ = Eigen::Matrix3d::Zero();  // sum of C_nb dt (bias -> attitude)
-  Eigen::Vector3d sum_f_n_ = Eigen::Vector3d::Zero();   // sum of C_nb f_b
   // Second-order Butterworth low-pass of C_nb f_b (direct form II transposed). Output and both
   // states are NED vectors; all three are rotated along with every attitude correction.
   Eigen::Vector3d acc_lp_n_ = Eigen::Vector3d::Zero();
@@ -154,7 +155,6 @@ class MekfFilter {
   double lp_dt_ = -1.0;  // dt the coefficients below were computed for
   double lp_b0_ = 0.0, lp_b1_ = 0.0, lp_b2_ = 0.0, lp_a1_ = 0.0, lp_a2_ = 0.0;
   Eigen::Vector3d sum_m_n_ = Eigen::Vector3d::Zero();  // sum of C_nb m_b
-  double sum_fdev2_ = 0.0;                             // sum of (|f| - g)^2
   double sum_w2_dt_ = 0.0;  // sum of |w|^2 dt (gyro scale-factor process noise)
   double window_s_ = 0.0;
   int n_f_ = 0;

@@ -13,6 +13,8 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 
+#include "ahrs/estimator/frames.hpp"
+
 namespace ahrs::est {
 
 /// One timestamped IMU sample in the body (sensor) frame. dt is taken from successive t_s.
@@ -56,8 +58,9 @@ struct Estimate {
   double t_s = 0.0;  ///< time of the last accepted sample, s
   Eigen::Quaterniond q_nb = Eigen::Quaterniond::Identity();  ///< body -> NED, unit, w >= 0 not
                                                              ///< enforced
-  Eigen::Vector3d euler_rad = Eigen::Vector3d::Zero();  ///< roll, pitch, yaw (ZYX), rad; yaw in
-                                                        ///< (-pi, pi]
+  /// Roll, pitch, yaw (ZYX) of q_nb, rad; yaw in (-pi, pi]. Computed on request (three
+  /// trigonometric calls), not per sample: most consumers only read the quaternion.
+  [[nodiscard]] Eigen::Vector3d euler_rad() const { return euler_zyx(q_nb); }
   Eigen::Vector3d gyro_bias_radps = Eigen::Vector3d::Zero();  ///< estimated gyro bias, body, rad/s
                                                               ///< (zero for `paper` and `gyro`)
   /// Covariance of the attitude error as a rotation vector in the NED frame (q = exp(e) q_hat),
@@ -88,11 +91,14 @@ struct FilterConfig {
                                     ///< per sqrt(s)): the tilt variance grows by (this |w|)^2 dt
   double gyro_bias_rw_radps2_rthz = 5e-6;  ///< bias random walk, rad/s^2/sqrt(Hz)
   double gyro_bias_init_std_radps = 0.02;  ///< initial bias uncertainty (1 sigma), rad/s
-  double accel_bias_gain = 0.1;  ///< scale of the accelerometer update's gain on the bias (the
-                                 ///< low-passed measurement lags; a full gain oscillates)
-  double accel_std_mps2 = 0.1;   ///< noise of the low-passed NED specific force, m/s^2
-  double accel_lp_tau_s = 2.0;   ///< time constant of the NED-frame accelerometer low-pass, s (the
-                                 ///< mean of a bounded motion's acceleration is zero)
+  double accel_bias_gain = 0.1;    ///< scale of the accelerometer update's gain on the bias (the
+                                   ///< low-passed measurement lags; a full gain oscillates)
+  double accel_std_mps2 = 0.0707;  ///< noise of the low-passed NED specific force per update,
+                                   ///< m/s^2 (0.1 at 0.01 s scaled by sqrt(0.01 / update_period_s):
+                                   ///< the same information per second)
+  double accel_lp_tau_s = 2.2;  ///< time constant of the NED-frame accelerometer low-pass, s (the
+                                ///< mean of a bounded motion's acceleration is zero; BROAD:
+                                ///< 2.0 -> 2.2 s lowers all three RMSEs, flat from 2.1 to 2.3)
   double mag_heading_std_rad = 0.4;    ///< heading measurement noise from the magnetometer, rad
   double accel_reject_mps2 = 2.0;      ///< | |f| - g | above this: accelerometer not used
   double gate_sigma = 5.0;             ///< Mahalanobis gate (sqrt of chi^2), in sigmas
@@ -101,7 +107,7 @@ struct FilterConfig {
   double mag_reject_timeout_s = 60;    ///< after this long disturbed, accept a new steady field
   double mag_new_time_s = 20;          ///< a new field must be steady this long to be accepted
   double mag_ref_tau_s = 30;           ///< time constant of the slow reference (norm, dip) tracking
-  double update_period_s = 0.01;       ///< measurement updates run at this period (samples between
+  double update_period_s = 0.02;       ///< measurement updates run at this period (samples between
                                        ///< are averaged in the NED frame); 0: every sample
   double rest_gyro_th_radps = 0.035;   ///< rest: gyro deviation from its low-pass, and low-passed
                                        ///< rate minus bias estimate, below this (2 deg/s)
