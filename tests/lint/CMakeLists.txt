@@ -1,11 +1,9 @@
-# clang-format check (root .clang-format) through scripts/lint. Covers the finished parts only for
-# now; the lead widens DIRS to the whole tree once every part has landed.
+# clang-format check (root .clang-format) through scripts/lint, over every C/C++ file of ours.
 find_program(AHRS_CLANG_FORMAT NAMES clang-format-14 clang-format)
 if(NOT AHRS_CLANG_FORMAT)
-  message(WARNING "clang-format not found: test lint_format left out")
-  return()
+  message(FATAL_ERROR "clang-format not found (scripts/setup installs it)")
 endif()
-set(AHRS_LINT_FORMAT_DIRS common hal firmware tests/common tests/firmware tests/fuzz)
+set(AHRS_LINT_FORMAT_DIRS common hal firmware host tests)
 add_test(NAME lint_format
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/lint --format-only ${AHRS_LINT_FORMAT_DIRS}
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

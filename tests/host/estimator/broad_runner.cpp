@@ -19,16 +19,33 @@ static bool set_param(FilterConfig& c, const std::string& kv) {
     c.name = v;     \
     return true;    \
   }
-  P(gyro_noise_radps_rthz)
-  P(paper_roll_pitch_std_rad) P(paper_yaw_std_rad) P(gyro_bias_rw_radps2_rthz)
-      P(gyro_bias_init_std_radps) P(accel_std_mps2) P(mag_heading_std_rad) P(accel_reject_mps2)
-          P(gate_sigma) P(mag_norm_tol) P(mag_dip_tol_rad) P(mag_reject_timeout_s) P(mag_new_time_s)
-              P(mag_ref_tau_s) P(update_period_s) P(rest_gyro_th_radps) P(rest_accel_th_mps2)
-                  P(rest_min_time_s) P(rest_bias_std_radps) P(accel_lp_tau_s) P(gyro_scale_noise)
-                      P(accel_bias_gain) P(rest_rate_th_radps) P(mag_init_time_s)
-                          P(rest_bias_reopen_std_radps)
+  P(gyro_noise_radps_rthz);
+  P(paper_roll_pitch_std_rad);
+  P(paper_yaw_std_rad);
+  P(gyro_bias_rw_radps2_rthz);
+  P(gyro_bias_init_std_radps);
+  P(accel_std_mps2);
+  P(mag_heading_std_rad);
+  P(accel_reject_mps2);
+  P(gate_sigma);
+  P(mag_norm_tol);
+  P(mag_dip_tol_rad);
+  P(mag_reject_timeout_s);
+  P(mag_new_time_s);
+  P(mag_ref_tau_s);
+  P(update_period_s);
+  P(rest_gyro_th_radps);
+  P(rest_accel_th_mps2);
+  P(rest_min_time_s);
+  P(rest_bias_std_radps);
+  P(accel_lp_tau_s);
+  P(gyro_scale_noise);
+  P(accel_bias_gain);
+  P(rest_rate_th_radps);
+  P(mag_init_time_s);
+  P(rest_bias_reopen_std_radps);
 #undef P
-                              if (k == "mag_enabled") {
+  if (k == "mag_enabled") {
     c.mag_enabled = v != 0;
     return true;
   }
