@@ -37,7 +37,50 @@ std::string seconds_text(double s) {
 
 // ---------------------------------------------------------------------------------------------
 
-class SerialSource final : public FrameSource {
+/// A live source whose device can vanish: the link state and the retry back-off (100 ms doubling
+/// to 2 s) that the serial and the CAN source share.
+class ReconnectingSource : public FrameSource {
+ protected:
+  /// The link went down at t_us (count: a real drop-out, not "not there yet at start").
+  void mark_down(std::int64_t t_us, const std::string& why, bool count) {
+    link_.up = false;
+    if (count) ++link_.disconnects;
+    link_.last_error = why;
+    down_since_us_ = t_us;
+    link_.down_since_us = t_us;
+    backoff_ms_ = kBackoffFirstMs;
+    next_retry_ms_ = monotonic_ms() + backoff_ms_;
+  }
+
+  /// True when the next reopen attempt is not due yet (after sleeping at most timeout_ms).
+  bool retry_not_due(std::uint32_t timeout_ms) const {
+    const std::int64_t now = monotonic_ms();
+    if (now >= next_retry_ms_) return false;
+    sleep_ms(std::min<std::int64_t>(next_retry_ms_ - now, timeout_ms));
+    return true;
+  }
+
+  /// A reopen attempt failed: remember why and back off further.
+  void retry_failed(const std::string& why) {
+    link_.last_error = why;
+    backoff_ms_ = std::min(backoff_ms_ * 2, kBackoffMaxMs);
+    next_retry_ms_ = monotonic_ms() + backoff_ms_;
+  }
+
+  /// Seconds since mark_down() at t_us.
+  [[nodiscard]] double down_for_s(std::int64_t t_us) const {
+    return static_cast<double>(t_us - down_since_us_) * 1e-6;
+  }
+
+ private:
+  std::int64_t down_since_us_ = 0;
+  std::int64_t backoff_ms_ = kBackoffFirstMs;
+  std::int64_t next_retry_ms_ = 0;
+};
+
+// ---------------------------------------------------------------------------------------------
+
+class SerialSource final : public ReconnectingSource {
  public:
   SerialSource(std::string path, std::uint32_t baud) : path_(std::move(path)), baud_(baud) {}
 
@@ -54,19 +97,13 @@ class SerialSource final : public FrameSource {
 
   Status poll(ChunkHandler& handler, std::uint32_t timeout_ms) override {
     if (!port_.is_open()) {
-      const std::int64_t now = monotonic_ms();
-      if (now < next_retry_ms_) {
-        sleep_ms(std::min<std::int64_t>(next_retry_ms_ - now, timeout_ms));
-        return Status::Ok();
-      }
+      if (retry_not_due(timeout_ms)) return Status::Ok();
       if (!port_.open(path_, {.baud = baud_}).ok()) {
-        link_.last_error = port_.error_text();
-        backoff_ms_ = std::min(backoff_ms_ * 2, kBackoffMaxMs);
-        next_retry_ms_ = monotonic_ms() + backoff_ms_;
+        retry_failed(port_.error_text());
         return Status::Ok();
       }
       const std::int64_t t = realtime_now_us();
-      const double gap_s = static_cast<double>(t - down_since_us_) * 1e-6;
+      const double gap_s = down_for_s(t);
       link_.outage_s += gap_s;
       link_.up = true;
       if (link_.disconnects > 0) ++link_.reconnects;
@@ -94,28 +131,15 @@ class SerialSource final : public FrameSource {
   }
 
  private:
-  void mark_down(std::int64_t t_us, const std::string& why, bool count) {
-    link_.up = false;
-    if (count) ++link_.disconnects;
-    link_.last_error = why;
-    down_since_us_ = t_us;
-    link_.down_since_us = t_us;
-    backoff_ms_ = kBackoffFirstMs;
-    next_retry_ms_ = monotonic_ms() + backoff_ms_;
-  }
-
   std::string path_;
   std::uint32_t baud_;
   hal::posix::SerialPort port_;
   std::array<std::byte, 4096> buf_{};
-  std::int64_t down_since_us_ = 0;
-  std::int64_t backoff_ms_ = kBackoffFirstMs;
-  std::int64_t next_retry_ms_ = 0;
 };
 
 // ---------------------------------------------------------------------------------------------
 
-class CanSource final : public FrameSource {
+class CanSource final : public ReconnectingSource {
  public:
   CanSource(std::string interface, std::uint16_t base_id)
       : interface_(std::move(interface)), base_id_(base_id) {
@@ -139,15 +163,9 @@ class CanSource final : public FrameSource {
 
   Status poll(ChunkHandler& handler, std::uint32_t timeout_ms) override {
     if (reopen_) {
-      const std::int64_t now = monotonic_ms();
-      if (now < next_retry_ms_) {
-        sleep_ms(std::min<std::int64_t>(next_retry_ms_ - now, timeout_ms));
-        return Status::Ok();
-      }
+      if (retry_not_due(timeout_ms)) return Status::Ok();
       if (!can_.open(interface_, options_).ok()) {
-        link_.last_error = can_.error_text();
-        backoff_ms_ = std::min(backoff_ms_ * 2, kBackoffMaxMs);
-        next_retry_ms_ = monotonic_ms() + backoff_ms_;
+        retry_failed(can_.error_text());
         return Status::Ok();
       }
       reopen_ = false;
@@ -176,7 +194,7 @@ class CanSource final : public FrameSource {
       }
       const std::int64_t t_us = static_cast<std::int64_t>((rx->kernel_time_ns + 500) / 1000);
       if (!link_.up) {
-        const double gap_s = static_cast<double>(t_us - down_since_us_) * 1e-6;
+        const double gap_s = down_for_s(t_us);
         link_.outage_s += std::max(0.0, gap_s);
         link_.up = true;
         ++link_.reconnects;
@@ -194,24 +212,11 @@ class CanSource final : public FrameSource {
   [[nodiscard]] std::string describe() const override { return "can " + interface_; }
 
  private:
-  void mark_down(std::int64_t t_us, const std::string& why, bool count) {
-    link_.up = false;
-    if (count) ++link_.disconnects;
-    link_.last_error = why;
-    down_since_us_ = t_us;
-    link_.down_since_us = t_us;
-    backoff_ms_ = kBackoffFirstMs;
-    next_retry_ms_ = monotonic_ms() + backoff_ms_;
-  }
-
   std::string interface_;
   std::uint16_t base_id_;
   hal::posix::SocketCanOptions options_;
   hal::posix::SocketCan can_;
   bool reopen_ = false;
-  std::int64_t down_since_us_ = 0;
-  std::int64_t backoff_ms_ = kBackoffFirstMs;
-  std::int64_t next_retry_ms_ = 0;
   std::uint64_t drops_base_ = 0;
   std::uint32_t last_drops_ = 0;
 };
