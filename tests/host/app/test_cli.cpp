@@ -30,7 +30,10 @@ const std::string kSim = BOARD_SIM;
 
 std::string dir() {
   static const std::string d = [] {
-    std::string p = std::string(::testing::TempDir()) + "/ahrs-cli-test";
+    // One directory per process: CTest runs the tests of this binary as parallel processes, and
+    // they must not share cmd.out / cmd.err.
+    std::string p =
+        std::string(::testing::TempDir()) + "/ahrs-cli-test-" + std::to_string(::getpid());
     std::string cmd = "mkdir -p '" + p + "'";
     EXPECT_EQ(std::system(cmd.c_str()), 0);
     return p;
