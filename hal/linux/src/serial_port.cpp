@@ -6,6 +6,7 @@
 #include <sys/file.h>
 #include <sys/ioctl.h>
 #include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -50,6 +51,13 @@ std::int64_t now_ms() {
 // Errors that mean "the device is gone" (hangup, unplugged, pty master closed).
 bool is_gone_errno(int err) {
   return err == EIO || err == ENXIO || err == ENODEV || err == EBADF || err == EPIPE;
+}
+
+// Unix98 pty slaves: majors 136..143 (Documentation/admin-guide/devices.txt).
+bool is_pty_slave(dev_t rdev) { return major(rdev) >= 136 && major(rdev) <= 143; }
+
+bool same_time(const timespec& a, const timespec& b) {
+  return a.tv_sec == b.tv_sec && a.tv_nsec == b.tv_nsec;
 }
 
 enum class Wait { kReady, kTimeout, kHangup, kError };
@@ -192,8 +200,8 @@ SerialPort::SerialPort(SerialPort&& other) noexcept
     : tx_(other.tx_),
       fd_(std::exchange(other.fd_, -1)),
       path_(std::move(other.path_)),
-      rdev_(other.rdev_),
-      ino_(other.ino_),
+      options_(other.options_),
+      opened_(other.opened_),
       error_(std::move(other.error_)) {}
 
 SerialPort& SerialPort::operator=(SerialPort&& other) noexcept {
@@ -202,8 +210,8 @@ SerialPort& SerialPort::operator=(SerialPort&& other) noexcept {
     tx_ = other.tx_;
     fd_ = std::exchange(other.fd_, -1);
     path_ = std::move(other.path_);
-    rdev_ = other.rdev_;
-    ino_ = other.ino_;
+    options_ = other.options_;
+    opened_ = other.opened_;
     error_ = std::move(other.error_);
   }
   return *this;
@@ -217,6 +225,8 @@ Status SerialPort::fail(StatusCode code, const char* what, int err) {
 Status SerialPort::open(const std::string& path, const SerialOptions& options) {
   close();
   path_ = path;
+  options_ = options;
+  opened_ = {};
   error_.clear();
   speed_t code{};
   if (!speed_code(options.baud, &code)) {
@@ -264,10 +274,42 @@ Status SerialPort::open(const std::string& path, const SerialOptions& options) {
   if (options.flush_input) ::tcflush(fd, TCIFLUSH);
   struct stat st {};
   if (::fstat(fd, &st) == 0) {
-    rdev_ = st.st_rdev;
-    ino_ = st.st_ino;
+    opened_.known = true;
+    opened_.rdev = st.st_rdev;
+    opened_.ino = st.st_ino;
+    opened_.ctime = st.st_ctim;
+    struct stat ln {};
+    if (::lstat(path.c_str(), &ln) == 0 && S_ISLNK(ln.st_mode)) {
+      opened_.via_link = true;
+      opened_.link_ino = ln.st_ino;
+      opened_.link_ctime = ln.st_ctim;
+    }
   }
   return Status::Ok();
+}
+
+Status SerialPort::reopen() {
+  const Identity before = opened_;
+  struct stat st {};
+  if (before.known && is_pty_slave(before.rdev) && ::stat(path_.c_str(), &st) == 0 &&
+      st.st_rdev == before.rdev && (before.gone || !same_time(st.st_ctim, before.ctime))) {
+    // The same pty number, but a new pty. Only a symlink remade since leads there on purpose.
+    struct stat ln {};
+    const bool link_remade =
+        before.via_link && ::lstat(path_.c_str(), &ln) == 0 && S_ISLNK(ln.st_mode) &&
+        (ln.st_ino != before.link_ino || !same_time(ln.st_ctim, before.link_ctime));
+    if (!link_remade) {
+      close();
+      error_ = path_ +
+               ": the pty it led to was closed by its master and its number now belongs to "
+               "another program's pty; not opening that (a restarted simulated board keeps a "
+               "stable name with ahrs-board-sim --link PATH)";
+      return StatusCode::kUnavailable;
+    }
+  }
+  const Status s = open(std::string(path_), options_);
+  if (!s.ok()) opened_ = before;  // keep judging later attempts against the device we had
+  return s;
 }
 
 void SerialPort::close() {
@@ -283,7 +325,8 @@ bool SerialPort::path_still_valid() const {
   if (fd_ < 0) return false;
   struct stat st {};
   if (::stat(path_.c_str(), &st) != 0) return false;
-  return st.st_rdev == rdev_ && st.st_ino == ino_;
+  if (st.st_rdev != opened_.rdev || st.st_ino != opened_.ino) return false;
+  return !is_pty_slave(st.st_rdev) || same_time(st.st_ctim, opened_.ctime);
 }
 
 Result<std::size_t> SerialPort::DoRead(std::span<std::byte> out, std::uint32_t timeout_ms) {
@@ -299,10 +342,12 @@ Result<std::size_t> SerialPort::DoRead(std::span<std::byte> out, std::uint32_t t
     // an fd that never wakes up; a udev symlink may now point at a new device).
     if (timeout_ms != 0 && !path_still_valid()) {
       error_ = path_ + ": device disappeared (path gone or replaced)";
+      opened_.gone = true;
       return StatusCode::kUnavailable;
     }
     return r;
   }
+  if (r.status().code() == StatusCode::kUnavailable) opened_.gone = true;
   error_ = errno_text(
       path_, r.status().code() == StatusCode::kUnavailable ? "device disappeared" : "read failed",
       err);
@@ -319,6 +364,7 @@ Result<std::size_t> SerialPort::DoWrite(std::span<const std::byte> data) {
   auto left = tx_.drain(fd_, &err);
   if (!left.ok()) {
     error_ = errno_text(path_, "write failed (device disappeared?)", err);
+    if (left.status().code() == StatusCode::kUnavailable) opened_.gone = true;
     return left.status();
   }
   return n;
@@ -328,7 +374,10 @@ Result<std::size_t> SerialPort::flush(std::uint32_t timeout_ms) {
   if (fd_ < 0) return StatusCode::kFailedPrecondition;
   int err = 0;
   auto r = flush_fd(tx_, fd_, timeout_ms, &err);
-  if (!r.ok()) error_ = errno_text(path_, "write failed (device disappeared?)", err);
+  if (!r.ok()) {
+    error_ = errno_text(path_, "write failed (device disappeared?)", err);
+    if (r.status().code() == StatusCode::kUnavailable) opened_.gone = true;
+  }
   return r;
 }
 

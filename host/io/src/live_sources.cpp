@@ -98,7 +98,7 @@ class SerialSource final : public ReconnectingSource {
   Status poll(ChunkHandler& handler, std::uint32_t timeout_ms) override {
     if (!port_.is_open()) {
       if (retry_not_due(timeout_ms)) return Status::Ok();
-      if (!port_.open(path_, {.baud = baud_}).ok()) {
+      if (!port_.reopen().ok()) {
         retry_failed(port_.error_text());
         return Status::Ok();
       }

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -11,6 +12,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <thread>
@@ -258,6 +260,57 @@ TEST(BoardSim, PtyPeerClosingEndsTheRun) {
   const std::string err = read_all(p.err_fd);
   EXPECT_EQ(rc, 0) << err;
   EXPECT_NE(err.find("pty peer closed"), std::string::npos) << err;
+}
+
+TEST(BoardSim, LinkNamesThePtyAndGoesAtExit) {
+  const std::string link = temp_path("ttyBOARD");
+  const std::string regular = temp_path("not-a-link");
+  {
+    std::FILE* f = std::fopen(regular.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fclose(f);
+  }
+  ::unlink(link.c_str());
+  // A stale link (a board killed earlier) is replaced.
+  ASSERT_EQ(::symlink("/dev/pts/no-such-pty", link.c_str()), 0);
+  Proc p = spawn({"--scenario", "still", "--duration", "0", "--out", "pty", "--link", link}, false);
+  std::string first;
+  char c;
+  while (::read(p.err_fd, &c, 1) == 1 && c != '\n') first += c;
+  ASSERT_EQ(first.rfind("pty: ", 0), 0u) << first;
+  const std::string pty = first.substr(5);
+  char target[256] = {};
+  ASSERT_GT(::readlink(link.c_str(), target, sizeof target - 1), 0);
+  EXPECT_EQ(std::string(target), pty);
+  // Frames arrive through the link.
+  const int fd = ::open(link.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
+  ASSERT_GE(fd, 0) << link;
+  std::string got;
+  for (int i = 0; i < 200 && got.find("$GPADC,") == std::string::npos; ++i) {
+    pollfd pf{fd, POLLIN, 0};
+    if (::poll(&pf, 1, 20) > 0) {
+      char buf[256];
+      const ssize_t n = ::read(fd, buf, sizeof buf);
+      if (n > 0) got.append(buf, static_cast<std::size_t>(n));
+    }
+  }
+  EXPECT_NE(got.find("$GPADC,"), std::string::npos);
+  ::kill(p.pid, SIGTERM);
+  EXPECT_EQ(wait_exit(p.pid, 10), 0) << read_all(p.err_fd);
+  ::close(fd);
+  struct stat st {};
+  EXPECT_NE(::lstat(link.c_str(), &st), 0) << "the link outlived the board";
+
+  // Something that is not a symlink is never replaced: a clear error, exit 1.
+  Proc q =
+      spawn({"--scenario", "still", "--duration", "0", "--out", "pty", "--link", regular}, false);
+  const int rc = wait_exit(q.pid, 10);
+  const std::string err = read_all(q.err_fd);
+  EXPECT_NE(rc, 0);
+  EXPECT_NE(err.find("not a symlink"), std::string::npos) << err;
+  ASSERT_EQ(::lstat(regular.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISREG(st.st_mode));
+  std::remove(regular.c_str());
 }
 
 TEST(BoardSim, FaultInjectionShowsInTheStatus) {

@@ -5,6 +5,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <array>
 #include <cctype>
 #include <chrono>
 #include <filesystem>
@@ -194,7 +195,11 @@ TEST(SerialSessionPty, MasterClosedAndReopenedTheProgramResumesAndCountsTheGap) 
     ASSERT_TRUE(got);
   }
 
-  m1.reset();  // cable pulled: the master side closes
+  // Cable pulled: udev removes the stable link, then the device goes. The link must go first: the
+  // kernel hands a freed pts number to the next pty opened anywhere (another test running in
+  // parallel), and a reconnect through a stale link would open somebody else's terminal.
+  std::filesystem::remove(link);
+  m1.reset();
   ASSERT_TRUE(live.step_until([&] { return !live.s->source().link().up; }));
   EXPECT_EQ(live.s->source().link().disconnects, 1u);
   // The program keeps running without the device for a while.
@@ -230,6 +235,108 @@ TEST(SerialSessionPty, MasterClosedAndReopenedTheProgramResumesAndCountsTheGap) 
   }
   EXPECT_TRUE(reported_gone);
   EXPECT_TRUE(reported_back);
+}
+
+// A new pty that gets `slave_path` (the number a closed pty left). The kernel hands out the lowest
+// free number, so this is the next pty made, unless a test running in parallel takes it first:
+// then keep trying (holding the others) until that one frees it again. Null after 10 s.
+std::unique_ptr<PtyMaster> pty_numbered(const std::string& slave_path) {
+  std::vector<std::unique_ptr<PtyMaster>> others;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (std::chrono::steady_clock::now() < end && others.size() < 64) {
+    auto m = std::make_unique<PtyMaster>();
+    if (!m->open(false).ok()) return nullptr;
+    if (m->slave_path() == slave_path) return m;
+    others.push_back(std::move(m));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return nullptr;
+}
+
+// True when nobody holds the pty's slave: an exclusive open of it succeeds.
+bool slave_is_free(const PtyMaster& m) {
+  SerialPort probe;
+  return probe.open(m.slave_path()).ok();
+}
+
+TEST(SerialPortPty, ReopenRefusesAReusedPtyNumberAndFollowsARemadeLink) {
+  const std::filesystem::path dir =
+      std::filesystem::path(::testing::TempDir()) / ("ahrs-pty-reuse-" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path link = dir / "ttyBOARD";
+  std::filesystem::remove(link);
+
+  auto m1 = std::make_unique<PtyMaster>();
+  ASSERT_TRUE(m1->open(false).ok());
+  const std::string number = m1->slave_path();
+  std::filesystem::create_symlink(number, link);
+  // Not exclusive, so that both can be open at once and both see the hang-up.
+  SerialPort direct, linked;
+  ASSERT_TRUE(direct.open(number, {.exclusive = false}).ok()) << direct.error_text();
+  ASSERT_TRUE(linked.open(link.string(), {.exclusive = false}).ok()) << linked.error_text();
+  // The same pty is still there: reopening it is fine.
+  direct.close();
+  ASSERT_TRUE(direct.reopen().ok()) << direct.error_text();
+
+  m1.reset();  // the board ends; a stale link stays behind (the board was killed)
+  std::array<std::byte, 64> buf{};
+  for (SerialPort* p : {&direct, &linked}) {
+    EXPECT_EQ(p->read(buf, 1000).status().code(), StatusCode::kUnavailable) << p->path();
+    p->close();
+  }
+  auto m2 = pty_numbered(number);
+  if (m2 == nullptr) GTEST_SKIP() << "could not get " << number << " again within 10 s";
+
+  // Through the bare number and through the stale link: refused, and the new pty is left alone.
+  for (SerialPort* p : {&direct, &linked}) {
+    EXPECT_EQ(p->reopen().code(), StatusCode::kUnavailable) << p->path();
+    EXPECT_NE(p->error_text().find("another program's pty"), std::string::npos) << p->error_text();
+    EXPECT_FALSE(p->is_open());
+  }
+  EXPECT_TRUE(slave_is_free(*m2));
+
+  // A link remade since (a restarted board with --link) is followed, even to the same number.
+  const std::filesystem::path tmp = dir / "ttyBOARD.new";
+  std::filesystem::remove(tmp);
+  std::filesystem::create_symlink(m2->slave_path(), tmp);
+  std::filesystem::rename(tmp, link);
+  ASSERT_TRUE(linked.reopen().ok()) << linked.error_text();
+  EXPECT_TRUE(linked.path_still_valid());
+  EXPECT_EQ(direct.reopen().code(), StatusCode::kUnavailable);  // the bare number still is not
+  linked.close();
+  std::filesystem::remove_all(dir);
+}
+
+TEST(SerialSessionPty, AHostWhoseBoardEndedDoesNotTakeTheNextPtyWithThatNumber) {
+  auto m1 = std::make_unique<PtyMaster>();
+  ASSERT_TRUE(m1->open(false).ok());
+  const std::string number = m1->slave_path();
+  LiveSession live(number);
+  ASSERT_NE(live.s, nullptr);
+  {
+    std::thread board([&] { write_all(*m1, frames(0, 20)); });
+    const bool got = live.step_until([&] { return live.records.size() >= 20; });
+    board.join();
+    ASSERT_TRUE(got);
+  }
+  m1.reset();
+  ASSERT_TRUE(live.step_until([&] { return !live.s->source().link().up; }));
+
+  auto m2 = pty_numbered(number);
+  if (m2 == nullptr) GTEST_SKIP() << "could not get " << number << " again within 10 s";
+  // Another program's board writes to its new pty; the host keeps retrying (back-off up to 2 s)
+  // but never opens it, so none of those frames reach it and the pty stays free for its owner.
+  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(1500);
+  while (std::chrono::steady_clock::now() < end) {
+    (void)m2->write(as_bytes(frames(500, 1)));
+    ASSERT_TRUE(live.s->step(20).ok());
+  }
+  EXPECT_EQ(live.records.size(), 20u);
+  EXPECT_FALSE(live.s->source().link().up);
+  EXPECT_EQ(live.s->source().link().reconnects, 0u);
+  EXPECT_NE(live.s->source().link().last_error.find("another program's pty"), std::string::npos)
+      << live.s->source().link().last_error;
+  EXPECT_TRUE(slave_is_free(*m2));
 }
 
 bool special(char c) { return c == '$' || c == '*' || c == '\r' || c == '\n'; }

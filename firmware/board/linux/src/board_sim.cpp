@@ -3,8 +3,11 @@
 
 #include <poll.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 
 #include "ahrs/common/calibration.hpp"
 #include "ahrs/fw/calibration_store.hpp"
@@ -14,6 +17,33 @@
 
 namespace ahrs::board {
 namespace {
+
+// Points `link` at `target` atomically (a new symlink renamed over the old one), so a reader
+// never sees the name missing or half made. A regular file or directory there is not replaced.
+bool make_link(const std::string& link, const std::string& target, std::string& error) {
+  struct stat st {};
+  if (::lstat(link.c_str(), &st) == 0 && !S_ISLNK(st.st_mode)) {
+    error = "--link " + link + ": exists and is not a symlink; not replacing it";
+    return false;
+  }
+  const std::string tmp = link + ".tmp." + std::to_string(::getpid());
+  ::unlink(tmp.c_str());
+  if (::symlink(target.c_str(), tmp.c_str()) != 0 || ::rename(tmp.c_str(), link.c_str()) != 0) {
+    error = "--link " + link + ": " + std::strerror(errno);
+    ::unlink(tmp.c_str());
+    return false;
+  }
+  return true;
+}
+
+// Removes `link` if it still points at `target` (a newer board may have taken the name over).
+void remove_link(const std::string& link, const std::string& target) {
+  char buf[4096];
+  const ssize_t n = ::readlink(link.c_str(), buf, sizeof buf - 1);
+  if (n < 0) return;
+  buf[n] = '\0';
+  if (target == buf) ::unlink(link.c_str());
+}
 
 bool is_char_device(const std::string& path) {
   struct stat st {};
@@ -57,6 +87,9 @@ BoardSim::BoardSim(const SimOptions& options)
 }
 
 BoardSim::~BoardSim() {
+  // The name goes before the device (as udev removes /dev/serial/by-id/... on unplug): the pty
+  // closes with sink_, after this body.
+  if (pty_ != nullptr && !opt_.pty_link.empty()) remove_link(opt_.pty_link, pty_->slave_path());
   if (truth_ != nullptr) std::fclose(truth_);
 }
 
@@ -69,7 +102,13 @@ Status BoardSim::setup(std::string& error) {
         error = "cannot create a pty: " + pty->error_text();
         return s;
       }
+      if (!opt_.pty_link.empty() && !make_link(opt_.pty_link, pty->slave_path(), error)) {
+        return StatusCode::kInvalidArgument;
+      }
       std::fprintf(stderr, "pty: %s\n", pty->slave_path().c_str());
+      if (!opt_.pty_link.empty()) {
+        std::fprintf(stderr, "link: %s -> %s\n", opt_.pty_link.c_str(), pty->slave_path().c_str());
+      }
       std::fflush(stderr);
       pty_ = pty.get();
       sink_ = std::move(pty);

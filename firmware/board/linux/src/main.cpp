@@ -3,7 +3,7 @@
 //   --scenario still|turn|cart  --scenario-file FILE  --rate HZ  --form checked|paper
 //   --baud N  --out pty|stdout|FILE|TTY  --can IFACE  --can-base-id 0xNNN  --duration S
 //   --fast  --seed N  --truth FILE  --write-calibration FILE
-// plus --flash FILE, --cal-in-flash, --fault SPEC, --no-status, --pty-hold.
+// plus --flash FILE, --cal-in-flash, --fault SPEC, --no-status, --pty-hold, --link PATH.
 #include <CLI/CLI.hpp>
 
 #include <csignal>
@@ -80,6 +80,9 @@ int main(int argc, char** argv) {
   cli.add_flag("--no-status", no_status, "no $GPSTS status sentences on the UART");
   cli.add_flag("--pty-hold", opt.pty_hold,
                "keep the pty open across peers (do not exit when the reader closes it)");
+  cli.add_option("--link", opt.pty_link,
+                 "with --out pty: a stable symlink to the pty (removed at exit), for hosts that "
+                 "should follow a restarted board");
   CLI11_PARSE(cli, argc, argv);
 
   ahrs::hal::sim::parse_scenario_kind(scenario.c_str(), opt.scenario.kind);

@@ -46,6 +46,7 @@ struct SimOptions {
   bool calibration_in_flash = false;  ///< program the nominal calibration record at start
   bool status_on_uart = true;
   bool pty_hold = false;  ///< keep the pty slave open: peers may come and go
+  std::string pty_link;   ///< "": none; else a symlink to the pty slave, removed at exit
   FaultSpec fault{};
   std::uint32_t spi_clock_hz = 1'312'500;  ///< SPI1 at 84 MHz / 64
 };

@@ -25,11 +25,20 @@
 // POLLHUP/POLLERR, read(2) fails with EIO/ENXIO or returns end-of-file on a readable fd, or the
 // path no longer names the device that was opened (gone, or a udev symlink such as
 // /dev/serial/by-id/... now points elsewhere). All of these are reported as
-// StatusCode::kUnavailable; the caller closes the port and re-opens the path later (the host's
-// frame source does that with back-off).
+// StatusCode::kUnavailable; the caller closes the port and re-opens the path later with reopen()
+// (the host's frame source does that with back-off).
+//
+// A pty is not a device that comes back: it ends with its master, and the kernel gives its number
+// to the next pty created anywhere on the machine. reopen() therefore refuses a path that still
+// leads to the same /dev/pts/N once that pty was reported gone, or when it is a different pty
+// (the devpts inode's change time is set when the pty is created; its clock is coarse, so a gone
+// pty is never trusted to be the same one), unless the path is a symlink that was remade since (a
+// restarted `ahrs-board-sim --link PATH`). Without that, a host left running after its
+// simulated board stopped would open, lock and drain some other program's terminal.
 #pragma once
 
 #include <sys/types.h>
+#include <time.h>
 
 #include <array>
 #include <cstddef>
@@ -94,6 +103,9 @@ class SerialPort : public hal::ByteStream {
   /// kInvalidArgument (not a terminal, unsupported baud), kFailedPrecondition (permission
   /// denied: join the `dialout` group). error_text() says which.
   Status open(const std::string& path, const SerialOptions& options = {});
+  /// Opens the last path again with the last options, after the device went away (see the header
+  /// comment: a pty number now used by another pty is refused with kUnavailable).
+  Status reopen();
   void close();
   [[nodiscard]] bool is_open() const { return fd_ >= 0; }
   [[nodiscard]] int fd() const { return fd_; }
@@ -109,7 +121,8 @@ class SerialPort : public hal::ByteStream {
   /// Bytes waiting in the user-space TX buffer.
   [[nodiscard]] std::size_t tx_pending() const { return tx_.pending(); }
 
-  /// True when `path` still names the device that was opened (same device number and inode).
+  /// True when `path` still names the device that was opened (same device number and inode; for
+  /// a pty slave also the same pty, not a new one with the same number).
   [[nodiscard]] bool path_still_valid() const;
 
   /// Human-readable text of the last error, naming the path and errno text.
@@ -122,11 +135,23 @@ class SerialPort : public hal::ByteStream {
 
   Status fail(StatusCode code, const char* what, int err);
 
+  /// What the path led to at the last successful open.
+  struct Identity {
+    bool known = false;
+    dev_t rdev = 0;         ///< the device
+    ino_t ino = 0;          ///< its inode
+    timespec ctime{};       ///< the inode's change time (for a pty: when it was created)
+    bool via_link = false;  ///< the path was a symlink
+    ino_t link_ino = 0;     ///< the symlink's own inode and change time
+    timespec link_ctime{};
+    bool gone = false;  ///< read/write reported it gone (for a pty: its master closed)
+  };
+
   TxBuffer tx_;
   int fd_ = -1;
   std::string path_;
-  dev_t rdev_ = 0;
-  ino_t ino_ = 0;
+  SerialOptions options_{};
+  Identity opened_{};
   std::string error_;
 };
 
