@@ -137,7 +137,13 @@ void Pipeline::on_link_down(std::int64_t /*t_us*/) {
   decoder_.reset();  // a sentence cut by the outage must not be glued to the next bytes
 }
 
-void Pipeline::finish() { reassembler_.flush(); }
+void Pipeline::finish() {
+  reassembler_.flush();
+  if (held_.valid) {  // the last frame had an unexpected counter and nothing confirmed it
+    held_.valid = false;
+    ++stats_.counter_rejected;
+  }
+}
 
 void Pipeline::handle_status(const proto::BoardStatus& s) {
   ++stats_.status_messages;
@@ -167,9 +173,64 @@ void Pipeline::set_rate(double rate_hz) {
   }
 }
 
+// Forward step plus the multiple of 2^16 closest to the arrival gap; see counter_unexpected().
+struct CounterStep {
+  std::uint32_t d16;
+  double expected;  // samples the arrival gap spans
+  double k;         // multiples of 2^16 added
+  std::uint32_t back;
+  bool backward;
+};
+
+CounterStep counter_step(std::uint16_t counter, std::uint16_t last, std::int64_t t_us,
+                         std::int64_t last_us, double rate_hz) {
+  CounterStep c{};
+  c.d16 = static_cast<std::uint16_t>(counter - last);
+  const double gap_s = std::max(0.0, static_cast<double>(t_us - last_us) * 1e-6);
+  c.expected = gap_s * rate_hz;
+  c.k = std::max(0.0, std::round((c.expected - c.d16) / 65536.0));
+  c.back = 65536u - c.d16;
+  c.backward = c.k == 0.0 && 2.0 * c.expected < static_cast<double>(c.d16) - c.back;
+  return c;
+}
+
+bool Pipeline::counter_unexpected(std::int64_t t_us, std::uint16_t counter) const {
+  const CounterStep c = counter_step(counter, last_counter_, t_us, last_arrival_us_, rate_hz_);
+  if (c.d16 == 0) return false;  // duplicate
+  if (c.backward) return !(c.back <= kReorderWindow && late_run_ < 3);
+  return c.k == 0.0 && static_cast<double>(c.d16) > 2.0 * c.expected + kJumpSlack;
+}
+
 void Pipeline::handle_sample(std::int64_t t_us, const RawSample& raw, bool has_counter,
                              std::uint16_t counter, InputForm form) {
   ++stats_.samples;
+  if (has_counter && have_time_ && counter_unexpected(t_us, counter)) {
+    if (held_.valid && counter == static_cast<std::uint16_t>(held_.counter + 1)) {
+      // Confirmed: the held frame starts the new sequence, this one follows it.
+      const Held h = held_;
+      held_.valid = false;
+      process_sample(h.t_us, h.raw, true, h.counter, h.form);
+      process_sample(t_us, raw, true, counter, form);
+      return;
+    }
+    if (held_.valid) ++stats_.counter_rejected;
+    held_ = {true, t_us, raw, counter, form};
+    return;
+  }
+  if (held_.valid) {  // the sequence went on without the held frame: its counter was corrupt
+    held_.valid = false;
+    ++stats_.counter_rejected;
+    char buf[128];
+    std::snprintf(buf, sizeof buf,
+                  "dropped a frame whose counter %u did not fit the sequence (%u before it)",
+                  static_cast<unsigned>(held_.counter), static_cast<unsigned>(last_counter_));
+    if (stats_.counter_rejected <= 10) log(buf);
+  }
+  process_sample(t_us, raw, has_counter, counter, form);
+}
+
+void Pipeline::process_sample(std::int64_t t_us, const RawSample& raw, bool has_counter,
+                              std::uint16_t counter, InputForm form) {
   const double arrival_s = static_cast<double>(t_us) * 1e-6;
   std::uint32_t lost = 0;
 
@@ -183,19 +244,19 @@ void Pipeline::handle_sample(std::int64_t t_us, const RawSample& raw, bool has_c
     origin_s_ = arrival_s;
     sched_s_ = 0.0;
   } else if (has_counter) {
-    const std::uint32_t d16 = static_cast<std::uint16_t>(counter - last_counter_);
-    const double gap_s = std::max(0.0, static_cast<double>(t_us - last_arrival_us_) * 1e-6);
-    const double expected = gap_s * rate_hz_;
+    const CounterStep c = counter_step(counter, last_counter_, t_us, last_arrival_us_, rate_hz_);
+    const std::uint32_t d16 = c.d16, back = c.back;
+    const double expected = c.expected;
     if (d16 == 0) {
       ++stats_.duplicates;
       return;
     }
     // Forward interpretation: d16 plus the multiple of 2^16 closest to the arrival gap.
-    const double k = std::max(0.0, std::round((expected - d16) / 65536.0));
-    std::uint64_t delta = d16 + static_cast<std::uint64_t>(k) * 65536u;
-    const std::uint32_t back = 65536u - d16;
-    const bool backward = k == 0.0 && 2.0 * expected < static_cast<double>(d16) - back;
-    if (backward) {
+    std::uint64_t delta = d16 + static_cast<std::uint64_t>(c.k) * 65536u;
+    if (!c.backward && c.k == 0.0 && static_cast<double>(d16) > 2.0 * expected + kJumpSlack) {
+      ++stats_.counter_jumps;  // (confirmed by the next frame in handle_sample)
+    }
+    if (c.backward) {
       if (back <= kReorderWindow && ++late_run_ <= 3) {
         ++stats_.late;
         return;  // a late frame: n stays

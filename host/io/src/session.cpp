@@ -242,8 +242,9 @@ std::string Session::status_line() const {
   add_cause(causes, "can-dlc", c.bad_dlc);
   add_cause(causes, "duplicate", p.duplicates);
   add_cause(causes, "late", p.late);
+  add_cause(causes, "counter", p.counter_rejected);
   const std::uint64_t rejected = d.rejected_total() + c.sets_incomplete + c.sets_conflicting +
-                                 c.bad_dlc + p.duplicates + p.late;
+                                 c.bad_dlc + p.duplicates + p.late + p.counter_rejected;
   std::string s = head;
   s += " | rejected " + std::to_string(rejected);
   if (!causes.empty()) s += " (" + causes + ")";

@@ -109,9 +109,79 @@ TEST(Pipeline, BoardRestartIsCountedAndTimeGoesOn) {
   }
   t += 2000000;  // the board reboots: 2 s later its counter starts again at 0
   h.bytes(t, frame_text(level_sample(), proto::FrameForm::kChecked, 0));
-  ASSERT_EQ(h.records.size(), 11u);
+  // An unexpected counter waits for the next frame to confirm it.
+  EXPECT_EQ(h.records.size(), 10u);
+  h.bytes(t + 10000, frame_text(level_sample(), proto::FrameForm::kChecked, 1));
+  ASSERT_EQ(h.records.size(), 12u);
   EXPECT_EQ(h.p->stats().counter_resets, 1u);
+  EXPECT_EQ(h.p->stats().counter_rejected, 0u);
   EXPECT_GT(h.records[10].t_s, h.records[9].t_s + 1.9);
+  EXPECT_NEAR(h.records[11].t_s - h.records[10].t_s, 0.01, 1e-6);
+}
+
+// Two equal bit flips in two characters (or two swapped digits) leave the XOR checksum right: the
+// frame arrives "valid" with a wrong counter. Here: frames encoded with such a counter.
+TEST(Pipeline, ACounterTheChecksumMissedIsDroppedAndTheTimeLineKept) {
+  Harness h(config_with_null());
+  std::int64_t t = kT0;
+  std::vector<std::uint16_t> sent;
+  for (std::uint16_t c = 0x0120; c <= 0x0150; ++c, t += 10000) {
+    std::uint16_t on_wire = c;
+    if (c == 0x0134) on_wire = 0x1034;  // forward by 3840
+    if (c == 0x0141) on_wire = 0x0041;  // backward by 256
+    h.bytes(t, frame_text(level_sample(), proto::FrameForm::kChecked, on_wire));
+  }
+  const std::size_t total = 0x0150 - 0x0120 + 1;
+  ASSERT_EQ(h.records.size(), total - 2);
+  EXPECT_EQ(h.p->stats().counter_rejected, 2u);
+  EXPECT_EQ(h.p->stats().counter_resets, 0u);
+  EXPECT_EQ(h.p->stats().counter_jumps, 0u);
+  EXPECT_EQ(h.p->stats().lost, 2u);  // the two dropped samples
+  for (const auto& r : h.records) {
+    EXPECT_NE(r.counter, 0x1034u);
+    EXPECT_NE(r.counter, 0x0041u);
+    // Every time stamp still follows the board counter.
+    EXPECT_NEAR(r.t_s - 1700000000.0, 0.01 * static_cast<double>(r.counter - 0x0120), 1e-6);
+  }
+  // A last frame with an unexpected counter that nothing confirms is counted at the end.
+  h.bytes(t, frame_text(level_sample(), proto::FrameForm::kChecked, 0x7151));
+  h.p->finish();
+  EXPECT_EQ(h.records.size(), total - 2);
+  EXPECT_EQ(h.p->stats().counter_rejected, 3u);
+}
+
+TEST(Pipeline, AForwardJumpTheNextFrameContinuesIsReal) {
+  Harness h(config_with_null());
+  std::int64_t t = kT0;
+  std::uint16_t c = 100;
+  for (int k = 0; k < 20; ++k, ++c, t += 10000) {
+    h.bytes(t, frame_text(level_sample(), proto::FrameForm::kChecked, c));
+  }
+  // 500 samples were lost in a buffer; the frames after the loss arrive in a burst right after the
+  // previous ones, so the arrival gap does not show it. The counter is right.
+  c = static_cast<std::uint16_t>(c + 500);
+  h.bytes(t - 9000, frame_text(level_sample(), proto::FrameForm::kChecked, c));
+  EXPECT_EQ(h.records.size(), 20u);  // held
+  h.bytes(t - 8000, frame_text(level_sample(), proto::FrameForm::kChecked,
+                               static_cast<std::uint16_t>(c + 1)));
+  ASSERT_EQ(h.records.size(), 22u);
+  EXPECT_EQ(h.records[20].counter, c);
+  EXPECT_EQ(h.records[20].lost, 500u);
+  EXPECT_NEAR(h.records[20].t_s - h.records[19].t_s, 5.01, 1e-6);
+  EXPECT_EQ(h.records[21].counter, c + 1u);
+  EXPECT_EQ(h.records[21].lost, 0u);
+  EXPECT_EQ(h.p->stats().lost, 500u);
+  EXPECT_EQ(h.p->stats().counter_jumps, 1u);
+  EXPECT_EQ(h.p->stats().counter_rejected, 0u);
+
+  // Without any arrival times (plain bytes: time 0 throughout) a confirmed jump is taken too.
+  Harness plain(config_with_null());
+  for (std::uint16_t k : {7, 8, 9, 400, 401, 402}) {
+    plain.bytes(0, frame_text(level_sample(), proto::FrameForm::kChecked, k));
+  }
+  ASSERT_EQ(plain.records.size(), 6u);
+  EXPECT_EQ(plain.records[3].lost, 390u);
+  EXPECT_EQ(plain.p->stats().counter_rejected, 0u);
 }
 
 TEST(Pipeline, PaperFramesUseTheRateAndArrivalGaps) {

@@ -110,7 +110,9 @@ TEST(CanSession, SetsInAttitudeOutForeignTrafficIgnored) {
   for (std::uint16_t c = 0; c < 100; ++c) {
     send_set(tx, layout, c);
     ASSERT_TRUE(tx.send(foreign).ok());
-    if (c % 10 == 0) ASSERT_TRUE(s->step(0).ok());
+    if (c % 10 == 0) {
+      ASSERT_TRUE(s->step(0).ok());
+    }
   }
   const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
   while (records.size() < 100 && std::chrono::steady_clock::now() < end) {

@@ -11,6 +11,13 @@
 //    d = 0 is a duplicate (dropped, counted); a small backward step (< kReorderWindow) is a late
 //    frame (dropped, counted); a large backward step is a board restart (counted; the time line
 //    continues from the arrival gap).
+//    A counter that neither continues the sequence nor fits the arrival gap (a step back beyond
+//    the late-frame window, or a step forward of more than 2 x the gap's samples + kJumpSlack) is
+//    held back for one frame: the NMEA XOR checksum cannot see two equal bit flips in two
+//    characters or two swapped digits, and such a counter would move the time line for the rest
+//    of the run. When the next frame continues the held one (counter + 1), the step was real (a
+//    board restart, or samples lost in a buffer that arrival times do not show): both are used,
+//    in order. Otherwise the held frame is dropped and counted (counter_rejected).
 //  - paper frames carry no counter: each advances the time by 1 / rate; a frame that arrives
 //    more than the gap threshold later than the schedule (the lower envelope of arrivals, so
 //    bursts from USB buffering do not count) marks round(lag * rate) samples as lost.
@@ -42,6 +49,8 @@ namespace ahrs::io {
 
 /// Backward counter steps up to this many samples are late frames, larger ones a board restart.
 inline constexpr std::uint32_t kReorderWindow = 64;
+/// A forward counter step of more than 2 x (arrival gap x rate) + this is held for confirmation.
+inline constexpr std::uint32_t kJumpSlack = 32;
 
 struct PipelineConfig {
   /// Fixed-point calibration (+ optional host corrections); without a gyro null, the null is
@@ -73,6 +82,8 @@ struct PipelineStats {
   std::uint64_t duplicates = 0;            ///< same counter twice in a row (dropped)
   std::uint64_t late = 0;                  ///< small backward counter step (dropped)
   std::uint64_t counter_resets = 0;        ///< large backward step: the board restarted
+  std::uint64_t counter_jumps = 0;         ///< confirmed forward jumps beyond the arrival gap
+  std::uint64_t counter_rejected = 0;      ///< unexpected counter not confirmed (dropped)
   std::uint64_t null_samples = 0;          ///< samples used for the start-up gyro null
   std::uint64_t null_attempts_failed = 0;  ///< start-up periods refused (not still, saturated)
   std::uint64_t railed = 0;                ///< samples with an ADC code at a rail
@@ -130,6 +141,10 @@ class Pipeline {
   void handle_status(const proto::BoardStatus& s);
   void handle_sample(std::int64_t t_us, const RawSample& raw, bool has_counter,
                      std::uint16_t counter, InputForm form);
+  /// True when `counter` at `t_us` neither continues the sequence nor is a duplicate or late.
+  [[nodiscard]] bool counter_unexpected(std::int64_t t_us, std::uint16_t counter) const;
+  void process_sample(std::int64_t t_us, const RawSample& raw, bool has_counter,
+                      std::uint16_t counter, InputForm form);
   void set_rate(double rate_hz);
   void log(const std::string& text);
 
@@ -159,6 +174,14 @@ class Pipeline {
   std::uint32_t late_run_ = 0;  // consecutive late frames
   double sched_s_ = 0.0;        // paper form: schedule of the last frame (arrival domain)
   std::uint32_t pending_lost_ = 0;
+  struct Held {  // a frame with an unexpected counter, waiting for the next one
+    bool valid = false;
+    std::int64_t t_us = 0;
+    RawSample raw{};
+    std::uint16_t counter = 0;
+    InputForm form = InputForm::kChecked;
+  };
+  Held held_{};
 
   std::optional<proto::BoardStatus> board_status_;
   proto::BoardStatus can_status_{};
