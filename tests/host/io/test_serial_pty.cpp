@@ -248,7 +248,7 @@ std::unique_ptr<PtyMaster> pty_numbered(const std::string& slave_path) {
     if (!m->open(false).ok()) return nullptr;
     if (m->slave_path() == slave_path) return m;
     others.push_back(std::move(m));
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));  // 64 tries span the 10 s
   }
   return nullptr;
 }
