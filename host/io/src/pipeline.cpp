@@ -173,6 +173,8 @@ void Pipeline::set_rate(double rate_hz) {
   }
 }
 
+namespace {
+
 // Forward step plus the multiple of 2^16 closest to the arrival gap; see counter_unexpected().
 struct CounterStep {
   std::uint32_t d16;
@@ -193,6 +195,8 @@ CounterStep counter_step(std::uint16_t counter, std::uint16_t last, std::int64_t
   c.backward = c.k == 0.0 && 2.0 * c.expected < static_cast<double>(c.d16) - c.back;
   return c;
 }
+
+}  // namespace
 
 bool Pipeline::counter_unexpected(std::int64_t t_us, std::uint16_t counter) const {
   const CounterStep c = counter_step(counter, last_counter_, t_us, last_arrival_us_, rate_hz_);
