@@ -222,6 +222,11 @@ Status SerialPort::fail(StatusCode code, const char* what, int err) {
   return code;
 }
 
+void SerialPort::io_failed(StatusCode code, const char* what, int err) {
+  error_ = errno_text(path_, what, err);
+  if (code == StatusCode::kUnavailable) opened_.gone = true;
+}
+
 Status SerialPort::open(const std::string& path, const SerialOptions& options) {
   close();
   path_ = path;
@@ -347,10 +352,9 @@ Result<std::size_t> SerialPort::DoRead(std::span<std::byte> out, std::uint32_t t
     }
     return r;
   }
-  if (r.status().code() == StatusCode::kUnavailable) opened_.gone = true;
-  error_ = errno_text(
-      path_, r.status().code() == StatusCode::kUnavailable ? "device disappeared" : "read failed",
-      err);
+  io_failed(r.status().code(),
+            r.status().code() == StatusCode::kUnavailable ? "device disappeared" : "read failed",
+            err);
   return r;
 }
 
@@ -363,8 +367,7 @@ Result<std::size_t> SerialPort::DoWrite(std::span<const std::byte> data) {
   int err = 0;
   auto left = tx_.drain(fd_, &err);
   if (!left.ok()) {
-    error_ = errno_text(path_, "write failed (device disappeared?)", err);
-    if (left.status().code() == StatusCode::kUnavailable) opened_.gone = true;
+    io_failed(left.status().code(), "write failed (device disappeared?)", err);
     return left.status();
   }
   return n;
@@ -374,10 +377,7 @@ Result<std::size_t> SerialPort::flush(std::uint32_t timeout_ms) {
   if (fd_ < 0) return StatusCode::kFailedPrecondition;
   int err = 0;
   auto r = flush_fd(tx_, fd_, timeout_ms, &err);
-  if (!r.ok()) {
-    error_ = errno_text(path_, "write failed (device disappeared?)", err);
-    if (r.status().code() == StatusCode::kUnavailable) opened_.gone = true;
-  }
+  if (!r.ok()) io_failed(r.status().code(), "write failed (device disappeared?)", err);
   return r;
 }
 

@@ -173,53 +173,60 @@ void Pipeline::set_rate(double rate_hz) {
   }
 }
 
-namespace {
-
-// Forward step plus the multiple of 2^16 closest to the arrival gap; see counter_unexpected().
-struct CounterStep {
+// Forward step d16 plus the multiple k of 2^16 closest to the arrival gap (see pipeline.hpp).
+struct Pipeline::CounterStep {
   std::uint32_t d16;
   double expected;  // samples the arrival gap spans
   double k;         // multiples of 2^16 added
   std::uint32_t back;
   bool backward;
+  /// A forward step longer than the arrival gap can explain.
+  [[nodiscard]] bool jump_beyond_gap() const {
+    return !backward && k == 0.0 && static_cast<double>(d16) > 2.0 * expected + kJumpSlack;
+  }
 };
 
-CounterStep counter_step(std::uint16_t counter, std::uint16_t last, std::int64_t t_us,
-                         std::int64_t last_us, double rate_hz) {
+Pipeline::CounterStep Pipeline::counter_step(std::int64_t t_us, std::uint16_t counter) const {
   CounterStep c{};
-  c.d16 = static_cast<std::uint16_t>(counter - last);
-  const double gap_s = std::max(0.0, static_cast<double>(t_us - last_us) * 1e-6);
-  c.expected = gap_s * rate_hz;
+  c.d16 = static_cast<std::uint16_t>(counter - last_counter_);
+  const double gap_s = std::max(0.0, static_cast<double>(t_us - last_arrival_us_) * 1e-6);
+  c.expected = gap_s * rate_hz_;
   c.k = std::max(0.0, std::round((c.expected - c.d16) / 65536.0));
   c.back = 65536u - c.d16;
   c.backward = c.k == 0.0 && 2.0 * c.expected < static_cast<double>(c.d16) - c.back;
   return c;
 }
 
-}  // namespace
+bool Pipeline::is_late(const CounterStep& c) const {
+  return c.backward && c.back <= kReorderWindow && late_run_ < 3;
+}
 
-bool Pipeline::counter_unexpected(std::int64_t t_us, std::uint16_t counter) const {
-  const CounterStep c = counter_step(counter, last_counter_, t_us, last_arrival_us_, rate_hz_);
-  if (c.d16 == 0) return false;  // duplicate
-  if (c.backward) return !(c.back <= kReorderWindow && late_run_ < 3);
-  return c.k == 0.0 && static_cast<double>(c.d16) > 2.0 * c.expected + kJumpSlack;
+bool Pipeline::is_unexpected(const CounterStep& c) const {
+  if (c.d16 == 0 || is_late(c)) return false;  // duplicate, late
+  return c.backward || c.jump_beyond_gap();
 }
 
 void Pipeline::handle_sample(std::int64_t t_us, const RawSample& raw, bool has_counter,
                              std::uint16_t counter, InputForm form) {
   ++stats_.samples;
-  if (has_counter && have_time_ && counter_unexpected(t_us, counter)) {
-    if (held_.valid && counter == static_cast<std::uint16_t>(held_.counter + 1)) {
-      // Confirmed: the held frame starts the new sequence, this one follows it.
-      const Held h = held_;
-      held_.valid = false;
-      process_sample(h.t_us, h.raw, true, h.counter, h.form);
-      process_sample(t_us, raw, true, counter, form);
+  CounterStep c{};
+  const bool timed = has_counter && have_time_;
+  if (timed) {
+    c = counter_step(t_us, counter);
+    if (is_unexpected(c)) {
+      if (held_.valid && counter == static_cast<std::uint16_t>(held_.counter + 1)) {
+        // Confirmed: the held frame starts the new sequence, this one follows it (its step is
+        // taken again, from the held frame).
+        const Held h = held_;
+        held_.valid = false;
+        process_sample(h.t_us, h.raw, true, h.counter, h.form, nullptr);
+        process_sample(t_us, raw, true, counter, form, nullptr);
+        return;
+      }
+      if (held_.valid) ++stats_.counter_rejected;
+      held_ = {true, t_us, raw, counter, form};
       return;
     }
-    if (held_.valid) ++stats_.counter_rejected;
-    held_ = {true, t_us, raw, counter, form};
-    return;
   }
   if (held_.valid) {  // the sequence went on without the held frame: its counter was corrupt
     held_.valid = false;
@@ -230,11 +237,12 @@ void Pipeline::handle_sample(std::int64_t t_us, const RawSample& raw, bool has_c
                   static_cast<unsigned>(held_.counter), static_cast<unsigned>(last_counter_));
     if (stats_.counter_rejected <= 10) log(buf);
   }
-  process_sample(t_us, raw, has_counter, counter, form);
+  process_sample(t_us, raw, has_counter, counter, form, timed ? &c : nullptr);
 }
 
 void Pipeline::process_sample(std::int64_t t_us, const RawSample& raw, bool has_counter,
-                              std::uint16_t counter, InputForm form) {
+                              std::uint16_t counter, InputForm form,
+                              const CounterStep* known_step) {
   const double arrival_s = static_cast<double>(t_us) * 1e-6;
   std::uint32_t lost = 0;
 
@@ -248,30 +256,27 @@ void Pipeline::process_sample(std::int64_t t_us, const RawSample& raw, bool has_
     origin_s_ = arrival_s;
     sched_s_ = 0.0;
   } else if (has_counter) {
-    const CounterStep c = counter_step(counter, last_counter_, t_us, last_arrival_us_, rate_hz_);
-    const std::uint32_t d16 = c.d16, back = c.back;
-    const double expected = c.expected;
-    if (d16 == 0) {
+    const CounterStep c = known_step != nullptr ? *known_step : counter_step(t_us, counter);
+    if (c.d16 == 0) {
       ++stats_.duplicates;
       return;
     }
-    // Forward interpretation: d16 plus the multiple of 2^16 closest to the arrival gap.
-    std::uint64_t delta = d16 + static_cast<std::uint64_t>(c.k) * 65536u;
-    if (!c.backward && c.k == 0.0 && static_cast<double>(d16) > 2.0 * expected + kJumpSlack) {
-      ++stats_.counter_jumps;  // (confirmed by the next frame in handle_sample)
+    if (is_late(c)) {
+      ++late_run_;
+      ++stats_.late;
+      return;  // a late frame: n stays
     }
+    // Forward interpretation: d16 plus the multiple of 2^16 closest to the arrival gap.
+    std::uint64_t delta = c.d16 + static_cast<std::uint64_t>(c.k) * 65536u;
+    if (c.jump_beyond_gap()) ++stats_.counter_jumps;  // (confirmed by the next frame)
     if (c.backward) {
-      if (back <= kReorderWindow && ++late_run_ <= 3) {
-        ++stats_.late;
-        return;  // a late frame: n stays
-      }
       // The board restarted (its counter began again): continue the time line by the gap.
       ++stats_.counter_resets;
       char buf[128];
       std::snprintf(buf, sizeof buf, "board sample counter jumped back by %u: board restarted?",
-                    static_cast<unsigned>(back));
+                    static_cast<unsigned>(c.back));
       log(buf);
-      delta = static_cast<std::uint64_t>(std::max(1.0, std::round(expected)));
+      delta = static_cast<std::uint64_t>(std::max(1.0, std::round(c.expected)));
     }
     late_run_ = 0;
     lost = static_cast<std::uint32_t>(std::min<std::uint64_t>(delta - 1, 0xFFFFFFFFu));

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "../decoded_text.hpp"
 #include "ahrs/common/gpadc.hpp"
 #include "ahrs/fw/app.hpp"
 #include "ahrs/hal/fake/fake_time.hpp"
@@ -45,25 +46,5 @@ struct FakeBoard {
   /// The code the app should report for sample channel ch.
   std::uint16_t expected_code(std::size_t ch) const { return adc0.code_for(channel_volts(ch)); }
 };
-
-/// Decodes everything written to the UART.
-struct Decoded {
-  std::vector<proto::DecodedFrame> frames;
-  std::vector<proto::BoardStatus> status;
-  proto::DecoderCounters counters;
-};
-
-inline Decoded decode(const std::string& text) {
-  Decoded d;
-  proto::GpadcDecoder dec;
-  dec.feed(std::span<const char>(text.data(), text.size()), [&](const proto::Message& m) {
-    if (m.kind == proto::MessageKind::kFrame)
-      d.frames.push_back(m.frame);
-    else
-      d.status.push_back(m.status);
-  });
-  d.counters = dec.counters();
-  return d;
-}
 
 }  // namespace ahrs::test

@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "../decoded_text.hpp"
 #include "ahrs/common/gpadc.hpp"
 #include "ahrs/hal/sim/scenario.hpp"
 #include "ahrs/hal/sim/sensor_model.hpp"
@@ -95,24 +96,8 @@ std::string temp_path(const char* name) {
   return ::testing::TempDir() + "/fw_board_" + std::to_string(::getpid()) + "_" + name;
 }
 
-struct Decoded {
-  std::vector<proto::DecodedFrame> frames;
-  std::vector<proto::BoardStatus> status;
-  proto::DecoderCounters counters;
-};
-
-Decoded decode(const std::string& text) {
-  Decoded d;
-  proto::GpadcDecoder dec;
-  dec.feed(std::span<const char>(text.data(), text.size()), [&](const proto::Message& m) {
-    if (m.kind == proto::MessageKind::kFrame)
-      d.frames.push_back(m.frame);
-    else
-      d.status.push_back(m.status);
-  });
-  d.counters = dec.counters();
-  return d;
-}
+using test::decode;
+using test::Decoded;
 
 // The still scenario's frames: the configured rate, consecutive counters, all valid, and codes
 // matching the sensor model within its noise.

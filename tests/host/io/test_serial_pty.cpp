@@ -18,6 +18,7 @@
 #include "ahrs/hal/linux/serial_port.hpp"
 #include "ahrs/io/session.hpp"
 #include "io_test_util.hpp"
+#include "live_session.hpp"
 
 namespace ahrs::io {
 namespace {
@@ -26,6 +27,7 @@ using hal::posix::PtyMaster;
 using hal::posix::SerialPort;
 using test::frame_text;
 using test::level_sample;
+using test::LiveSession;
 
 std::span<const std::byte> as_bytes(const std::string& s) {
   return {reinterpret_cast<const std::byte*>(s.data()), s.size()};
@@ -111,37 +113,9 @@ TEST(SerialPortPty, OpenErrorsAreClear) {
   EXPECT_NE(p.error_text().find("12345"), std::string::npos);
 }
 
-// A session on a serial path, collecting records.
-struct LiveSession {
-  std::unique_ptr<Session> s;
-  std::vector<AttitudeRecord> records;
-  std::vector<std::string> logs;
-
-  explicit LiveSession(const std::string& path) {
-    SessionConfig cfg;
-    cfg.input = InputKind::kSerial;
-    cfg.device = path;
-    cfg.pipeline.calibration = test::host_calibration(true);
-    cfg.status_interval_s = 0;
-    std::string error;
-    s = Session::open(cfg, error);
-    EXPECT_NE(s, nullptr) << error;
-    if (s) {
-      s->set_callback([this](const AttitudeRecord& r) { records.push_back(r); });
-      s->set_log([this](std::string_view m) { logs.emplace_back(m); });
-    }
-  }
-  // Steps until `pred` holds or the time runs out.
-  template <class P>
-  bool step_until(P pred, int timeout_ms = 5000) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-    while (!pred()) {
-      if (std::chrono::steady_clock::now() > end) return false;
-      if (!s->step(20).ok()) return false;
-    }
-    return true;
-  }
-};
+io::SessionConfig serial_config(const std::string& path) {
+  return test::live_config(InputKind::kSerial, path);
+}
 
 std::string frames(std::uint16_t first, std::uint16_t count) {
   std::string out;
@@ -155,7 +129,7 @@ std::string frames(std::uint16_t first, std::uint16_t count) {
 TEST(SerialSessionPty, CheckedFramesInAttitudeOut) {
   PtyMaster m;
   ASSERT_TRUE(m.open(false).ok());
-  LiveSession live(m.slave_path());
+  LiveSession live(serial_config(m.slave_path()));
   ASSERT_NE(live.s, nullptr);
   // The board writes from its own thread while the host reads (the pty buffer holds ~4 KB).
   std::thread board([&] { write_all(m, frames(0, 200)); });
@@ -185,7 +159,7 @@ TEST(SerialSessionPty, MasterClosedAndReopenedTheProgramResumesAndCountsTheGap) 
   auto m1 = std::make_unique<PtyMaster>();
   ASSERT_TRUE(m1->open(false).ok());
   std::filesystem::create_symlink(m1->slave_path(), link);
-  LiveSession live(link.string());
+  LiveSession live(serial_config(link.string()));
   ASSERT_NE(live.s, nullptr);
 
   {
@@ -311,7 +285,7 @@ TEST(SerialSessionPty, AHostWhoseBoardEndedDoesNotTakeTheNextPtyWithThatNumber) 
   auto m1 = std::make_unique<PtyMaster>();
   ASSERT_TRUE(m1->open(false).ok());
   const std::string number = m1->slave_path();
-  LiveSession live(number);
+  LiveSession live(serial_config(number));
   ASSERT_NE(live.s, nullptr);
   {
     std::thread board([&] { write_all(*m1, frames(0, 20)); });
@@ -369,7 +343,7 @@ void flip_one_bit(std::string& frame, std::mt19937& rng, bool hex_digits_only) {
 void run_corruption(bool hex_digits_only, std::uint32_t seed) {
   PtyMaster m;
   ASSERT_TRUE(m.open(false).ok());
-  LiveSession live(m.slave_path());
+  LiveSession live(serial_config(m.slave_path()));
   ASSERT_NE(live.s, nullptr);
   std::mt19937 rng(seed);
   constexpr int kFrames = 400;

@@ -13,6 +13,7 @@
 #include "ahrs/hal/linux/socketcan.hpp"
 #include "ahrs/io/session.hpp"
 #include "io_test_util.hpp"
+#include "live_session.hpp"
 
 namespace ahrs::io {
 namespace {
@@ -85,22 +86,16 @@ TEST(SocketCan, FilterTimestampsAndCounters) {
 }
 
 SessionConfig can_config(const std::string& iface) {
-  SessionConfig cfg;
-  cfg.input = InputKind::kCan;
-  cfg.device = iface;
-  cfg.pipeline.calibration = test::host_calibration(true);
-  cfg.status_interval_s = 0;
-  return cfg;
+  return test::live_config(InputKind::kCan, iface);
 }
 
 TEST(CanSession, SetsInAttitudeOutForeignTrafficIgnored) {
   AHRS_REQUIRE_VCAN();
   const std::string iface = test::can_test_iface();
-  std::string error;
-  auto s = Session::open(can_config(iface), error);
-  ASSERT_NE(s, nullptr) << error;
-  std::vector<AttitudeRecord> records;
-  s->set_callback([&](const AttitudeRecord& r) { records.push_back(r); });
+  test::LiveSession live(can_config(iface));
+  ASSERT_NE(live.s, nullptr);
+  auto& s = live.s;
+  auto& records = live.records;
   SocketCan tx;
   ASSERT_TRUE(tx.open(iface).ok());
   const proto::CanLayout layout{};
@@ -129,11 +124,10 @@ TEST(CanSession, SetsInAttitudeOutForeignTrafficIgnored) {
 TEST(CanSession, InterfaceDownAndUpIsSurvivedAndTheGapCounted) {
   AHRS_REQUIRE_VCAN();
   const std::string iface = test::can_test_iface();
-  std::string error;
-  auto s = Session::open(can_config(iface), error);
-  ASSERT_NE(s, nullptr) << error;
-  std::vector<AttitudeRecord> records;
-  s->set_callback([&](const AttitudeRecord& r) { records.push_back(r); });
+  test::LiveSession live(can_config(iface));
+  ASSERT_NE(live.s, nullptr);
+  auto& s = live.s;
+  auto& records = live.records;
   SocketCan tx;
   ASSERT_TRUE(tx.open(iface).ok());
   const proto::CanLayout layout{};

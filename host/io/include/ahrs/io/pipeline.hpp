@@ -141,10 +141,16 @@ class Pipeline {
   void handle_status(const proto::BoardStatus& s);
   void handle_sample(std::int64_t t_us, const RawSample& raw, bool has_counter,
                      std::uint16_t counter, InputForm form);
-  /// True when `counter` at `t_us` neither continues the sequence nor is a duplicate or late.
-  [[nodiscard]] bool counter_unexpected(std::int64_t t_us, std::uint16_t counter) const;
+  struct CounterStep;  // the step from the last counter (pipeline.cpp)
+  [[nodiscard]] CounterStep counter_step(std::int64_t t_us, std::uint16_t counter) const;
+  /// A small step back within the late-frame window (at most 3 in a row).
+  [[nodiscard]] bool is_late(const CounterStep& c) const;
+  /// The step neither continues the sequence nor is a duplicate or late.
+  [[nodiscard]] bool is_unexpected(const CounterStep& c) const;
+  /// Timing, start-up null, calibration and estimate of one sample, with its counter step when
+  /// already computed (`known_step`; null: computed here).
   void process_sample(std::int64_t t_us, const RawSample& raw, bool has_counter,
-                      std::uint16_t counter, InputForm form);
+                      std::uint16_t counter, InputForm form, const CounterStep* known_step);
   void set_rate(double rate_hz);
   void log(const std::string& text);
 

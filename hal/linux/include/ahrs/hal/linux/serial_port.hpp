@@ -134,6 +134,8 @@ class SerialPort : public hal::ByteStream {
   [[nodiscard]] std::size_t DoWriteSpace() const override { return tx_.space(); }
 
   Status fail(StatusCode code, const char* what, int err);
+  /// A read or write failed: the error text, and kUnavailable marks the device gone.
+  void io_failed(StatusCode code, const char* what, int err);
 
   /// What the path led to at the last successful open.
   struct Identity {
