@@ -10,7 +10,9 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-if(CMAKE_CROSSCOMPILING)
+# The firmware is the bare-metal (Generic) target; a host build cross-compiled for arm64 or armhf
+# Linux (presets host-arm64, host-armhf) is a host build like the native one.
+if(CMAKE_SYSTEM_NAME STREQUAL "Generic")
   set(AHRS_TARGET_FIRMWARE ON)
 else()
   set(AHRS_TARGET_FIRMWARE OFF)
@@ -43,3 +45,5 @@ if(NOT AHRS_TARGET_FIRMWARE)
     add_subdirectory(tests)
   endif()
 endif()
+# Installation and the Debian packages of both families (cpack -G DEB).
+add_subdirectory(packaging)

@@ -4,7 +4,8 @@ find_package(benchmark REQUIRED)
 include(GoogleTest)
 
 # ahrs_add_gtest(NAME SOURCES a.cpp... LIBS lib... [LABELS l...] [TIMEOUT s])
-# Labels in use: unit, slow, can (needs a SocketCAN vcan0; run inside UML where the kernel has no
+# Labels in use: unit, slow, package (Debian packages: scripts/package), cross (cross trees
+# against the native one), can (needs a SocketCAN vcan0; run inside UML where the kernel has no
 # CAN), integration, bench.
 function(ahrs_add_gtest name)
   cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
@@ -35,6 +36,8 @@ add_subdirectory(hal)
 add_subdirectory(firmware)
 add_subdirectory(host)
 add_subdirectory(integration)
+add_subdirectory(cross)      # the same results on every architecture (cross trees)
+add_subdirectory(packaging)  # man page, completion, Debian packages
 add_subdirectory(fuzz)
 add_subdirectory(bench)
 add_subdirectory(lint)

@@ -5,4 +5,5 @@ add_executable(ahrs main.cpp cmd_calibrate.cpp cmd_estimate.cpp cmd_eval.cpp cmd
 target_include_directories(ahrs PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ahrs PRIVATE CLI11::CLI11 ahrs_estimator ahrs_eval ahrs_cal ahrs_io
                       ahrs_hal_linux ahrs_common ahrs_warnings)
-install(TARGETS ahrs RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# Component `ahrs`: the Debian package of that name (packaging/).
+install(TARGETS ahrs RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT ahrs)
