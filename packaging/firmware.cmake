@@ -12,9 +12,11 @@ ahrs_deb_doc_files(ahrs-firmware firmware)
 set(CPACK_COMPONENTS_ALL firmware)
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_NAME ahrs-firmware)
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_ARCHITECTURE all)
+set(CPACK_DEBIAN_FIRMWARE_PACKAGE_SECTION embedded)
 set(CPACK_DEBIAN_FIRMWARE_PACKAGE_RECOMMENDS "openocd | stlink-tools | stm32flash")
+# One package per tree: the summary (first line of Description) is the package's own.
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "strapdown AHRS sensor board firmware (STM32F405) and flashing helper")
 set(CPACK_COMPONENT_FIRMWARE_DESCRIPTION
-    "strapdown AHRS sensor board firmware (STM32F405) and flashing helper\n"
     "The firmware of the strapdown AHRS sensor board: an STM32F405 that samples\n"
     "accelerometers, gyros and magnetometers through two TI ADS8344 ADCs and\n"
     "streams $GPADC frames over UART and CAN. The image comes as ELF, raw binary\n"

@@ -26,7 +26,7 @@ install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/plot_attitude.py DESTINATION shar
 install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/docs/host.md
               ${PROJECT_SOURCE_DIR}/docs/operations.md ${PROJECT_SOURCE_DIR}/docs/calibration.md
               ${PROJECT_SOURCE_DIR}/docs/protocol.md ${PROJECT_SOURCE_DIR}/docs/estimator.md
-        DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT ahrs)
+        DESTINATION share/doc/ahrs COMPONENT ahrs)
 ahrs_man_page(${CMAKE_CURRENT_SOURCE_DIR}/man/ahrs.1 ahrs)
 ahrs_deb_doc_files(ahrs ahrs)
 
@@ -35,8 +35,9 @@ set(CPACK_DEBIAN_AHRS_PACKAGE_NAME ahrs)
 set(CPACK_DEBIAN_AHRS_PACKAGE_ARCHITECTURE ${AHRS_DEB_ARCH})
 set(CPACK_DEBIAN_AHRS_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_AHRS_PACKAGE_SUGGESTS "python3, python3-matplotlib, python3-numpy")
+# One package per tree: the summary (first line of Description) is the package's own.
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "strapdown attitude and heading reference system, host program")
 set(CPACK_COMPONENT_AHRS_DESCRIPTION
-    "strapdown attitude and heading reference system, host program\n"
     "The host side of a strapdown AHRS for small unmanned helicopters: reads the\n"
     "sensor board over a serial port or SocketCAN, calibrates its ADC codes in\n"
     "fixed point, fuses them with a quaternion Kalman filter and hands attitude to\n"
@@ -53,3 +54,4 @@ set(CPACK_PROJECT_CONFIG_FILE ${CMAKE_CURRENT_SOURCE_DIR}/cpack-project.cmake)
 set(CPACK_STRIP_FILES ON)
 # The configuration goes to /etc, outside the prefix: install into DESTDIR with the prefix /usr.
 set(CPACK_SET_DESTDIR ON)
+set(CPACK_INSTALL_PREFIX /usr)

@@ -28,7 +28,7 @@ ok() {  # ok "what" CONDITION-COMMAND...
 }
 
 [[ ${#debs[@]} == 1 && -r $deb ]] || {
-  echo "FAIL: no package $deb (run cpack in the build tree: scripts/package)"
+  echo "FAIL: no package $deb (ctest -L package in the build tree makes it)"
   exit 1
 }
 field() { dpkg-deb -f "$deb" "$1"; }
@@ -70,12 +70,16 @@ if [[ $package == ahrs ]]; then
   ok "/etc/ahrs/ahrs.toml is the one conffile" test "$conffiles" = /etc/ahrs/ahrs.toml
 fi
 
-# lintian: errors and warnings fail the test; info and pedantic tags are shown.
+# lintian: errors and warnings fail the test; info tags are shown. The waivers are the
+# package's own overrides (/usr/share/lintian/overrides/<package>, each with its reason).
 if command -v lintian >/dev/null; then
   checks=$((checks + 1))
-  if ! lintian --fail-on error,warning --info --show-overrides "$deb"; then
+  if ! lintian --fail-on error,warning --display-info "$deb"; then
     fail "lintian"
   fi
+  waivers=$(dpkg-deb --fsys-tarfile "$deb" |
+    tar -xO "./usr/share/lintian/overrides/$package" 2>/dev/null | grep -c "^$package:")
+  echo "lintian: clean, with ${waivers:-0} waivers"
 else
   fail "lintian is not installed (scripts/setup --package)"
 fi
@@ -88,12 +92,19 @@ mkdir -p "$admin"/{info,updates,triggers} "$root/etc"
 cp /var/lib/dpkg/status "$admin/status"
 cp /var/lib/dpkg/arch "$admin/arch" 2>/dev/null || true
 touch "$admin/available"
+# Empty file lists: dpkg wants one per installed package, and none of their files are here.
+for list in /var/lib/dpkg/info/*.list; do : >"$admin/info/${list##*/}"; done
 # The account files, as on a fresh system (root, and the group the service user joins).
 printf 'root:x:0:0:root:/root:/bin/bash\n' >"$root/etc/passwd"
 printf 'root:x:0:\ndialout:x:20:\n' >"$root/etc/group"
 printf 'root:*:19000:0:99999:7:::\n' >"$root/etc/shadow"
 printf 'root:*::\ndialout:*::\n' >"$root/etc/gshadow"
 for f in passwd group shadow gshadow; do cp "$root/etc/$f" "$root/etc/$f-"; done
+: >"$root/etc/.pwd.lock"
+mkdir -p "$root/var/log"
+# systemd's own units, for systemd-analyze verify in the root (the unit's dependencies).
+mkdir -p "$root/usr/lib/systemd"
+cp -a /usr/lib/systemd/system "$root/usr/lib/systemd/"
 snapshot() { (cd "$root" && find . -path ./var/lib/dpkg -prune -o -print | sort); }
 before=$(snapshot)
 dpkg_root=(dpkg --root="$root" --force-script-chrootless --log=/dev/null)
