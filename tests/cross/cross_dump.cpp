@@ -75,7 +75,8 @@ std::vector<ahrs::RawSample> decode(const std::vector<char>& bytes) {
   Fnv status;
   dec.feed(std::span<const char>(bytes.data(), bytes.size()), [&](const ahrs::Message& m) {
     if (m.kind == ahrs::MessageKind::kStatus) {
-      status.add(samples.size());
+      // Fixed width: add() hashes sizeof(T) bytes, and size_t is 4 bytes on armhf, 8 on amd64.
+      status.add(static_cast<std::uint64_t>(samples.size()));
       return;
     }
     for (std::uint16_t code : m.frame.sample.codes) frames.add(code);

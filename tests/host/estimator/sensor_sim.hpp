@@ -83,9 +83,13 @@ class SensorSim {
   std::mt19937 rng_;
 };
 
-/// Total attitude error between two body->nav quaternions, rad.
+/// Total attitude error between two body->nav quaternions, rad. atan2 of the difference
+/// rotation's vector and scalar parts, not acos of the dot product: acos cannot resolve angles
+/// below about 3e-8 rad (one ulp of a dot product near 1), which made a 1e-9 rad check pass on
+/// amd64 and fail on arm64, where FMA contraction changes the dot product's last bit.
 inline double angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
-  return 2.0 * std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized()))));
+  const Eigen::Quaterniond d = a.normalized().conjugate() * b.normalized();
+  return 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));
 }
 
 /// Heading and inclination parts of the error (BROAD's split, in NED: vertical axis z).
