@@ -1,5 +1,6 @@
-# Host side: estimator (pure maths), io (sources and sinks), cal (calibration fits), app (the
-# `ahrs` program).
+# Host side: core (the result type, the TOML reader), estimator (pure maths), io (sources and
+# sinks), cal (calibration fits), app (the `ahrs` program).
+add_subdirectory(core)
 add_subdirectory(estimator)
 add_subdirectory(eval)
 add_subdirectory(cal)

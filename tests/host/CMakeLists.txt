@@ -1,3 +1,4 @@
+add_subdirectory(core)       # the result type, the TOML reader
 add_subdirectory(estimator)  # filters
 add_subdirectory(eval)       # IMU CSV files, `ahrs estimate`, BROAD evaluation
 add_subdirectory(cal)        # calibration fits and files
