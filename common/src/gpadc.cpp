@@ -237,182 +237,206 @@ bool GpadcDecoder::finish_line(Message& out) {
   return true;
 }
 
+// ---- One handler per state. Each consumes the byte `c`; true when it completed a message.
+
+void GpadcDecoder::on_idle(char c) {
+  if (c == '$') {
+    start_sentence();
+  } else if (c != '\r' && c != '\n') {
+    ++counters_.garbage_bytes;
+  }
+}
+
+void GpadcDecoder::on_skip(char c) {
+  if (c == '$') {
+    start_sentence();
+  } else if (c == '\n') {
+    state_ = State::kIdle;
+  }
+}
+
+void GpadcDecoder::on_id(char c) {
+  if (c == ',') {
+    buf_[len_++] = c;
+    sum_ ^= static_cast<std::uint8_t>(c);
+    if (len_ == kFirstValue && same_id(buf_ + 1, kGpadcId)) {
+      kind_ = Kind::kGpadc;
+      state_ = State::kBody;
+    } else if (len_ == kFirstValue && same_id(buf_ + 1, kGpstsId)) {
+      kind_ = Kind::kGpsts;
+      state_ = State::kBody;
+    } else {
+      reject(&DecoderCounters::unknown_sentence);
+    }
+  } else if (c == '$') {
+    ++counters_.truncated;
+    start_sentence();
+  } else if (c == '*' || c == '\r' || c == '\n' || len_ >= kFirstValue) {
+    reject(&DecoderCounters::unknown_sentence);
+    if (c == '\n') {
+      state_ = State::kIdle;
+    }
+  } else {
+    buf_[len_++] = c;
+    sum_ ^= static_cast<std::uint8_t>(c);
+  }
+}
+
+const char* GpadcDecoder::copy_body_run(const char* p, const char* end) {
+  // Copy and XOR the run of ordinary bytes, up to a special byte, the end of the input or the end
+  // of the buffer.
+  const std::size_t room = kBodyCapacity - len_;
+  const char* const limit = static_cast<std::size_t>(end - p) < room ? end : p + room;
+  char* dst = buf_ + len_;
+  std::uint8_t sum = sum_;
+  while (p != limit) {
+    const char ch = *p;
+    if (kSpecial[static_cast<unsigned char>(ch)]) {
+      break;
+    }
+    *dst++ = ch;
+    sum ^= static_cast<std::uint8_t>(ch);
+    ++p;
+  }
+  len_ = static_cast<std::size_t>(dst - buf_);
+  sum_ = sum;
+  return p;
+}
+
+bool GpadcDecoder::on_body_stop(char c, Message& out) {
+  if (c == '$') {
+    ++counters_.truncated;
+    start_sentence();
+  } else if (c == '*' && kind_ == Kind::kGpsts) {
+    body_end_ = len_;
+    buf_[len_++] = c;
+    state_ = State::kSum1;
+  } else if (len_ >= kBodyCapacity) {
+    reject(&DecoderCounters::too_long);
+    if (c == '\n') {
+      state_ = State::kIdle;
+    }
+  } else if (c == 'N') {
+    buf_[len_++] = c;
+    sum_ ^= static_cast<std::uint8_t>(c);
+    // ",N" ends a $GPADC field list; any other 'N' is rejected when the values are parsed.
+    if (kind_ == Kind::kGpadc && buf_[len_ - 2] == ',') {
+      return finish_body_gpadc(out);
+    }
+  } else {  // '*', CR or LF before the end of the body
+    reject(kind_ == Kind::kGpadc ? &DecoderCounters::missing_terminator
+                                 : &DecoderCounters::missing_checksum);
+    if (c == '\n') {
+      state_ = State::kIdle;
+    }
+  }
+  return false;
+}
+
+void GpadcDecoder::on_star(char c) {
+  if (c == '*') {
+    body_end_ = len_;
+    buf_[len_++] = c;
+    state_ = State::kSum1;
+    return;
+  }
+  reject(&DecoderCounters::missing_checksum);
+  if (c == '$') {
+    start_sentence();
+  }
+  if (c == '\n') {
+    state_ = State::kIdle;
+  }
+}
+
+void GpadcDecoder::on_checksum_digit(char c) {
+  const std::uint8_t h = hexv(c);
+  if (h == 0xFF) {
+    if (c == '$') {
+      ++counters_.truncated;
+      start_sentence();
+    } else {
+      reject(&DecoderCounters::bad_checksum);
+      if (c == '\n') {
+        state_ = State::kIdle;
+      }
+    }
+    return;
+  }
+  buf_[len_++] = c;
+  sum_rx_ = static_cast<std::uint8_t>((sum_rx_ << 4) | h);
+  if (state_ == State::kSum1) {
+    state_ = State::kSum2;
+  } else if (sum_rx_ != sum_) {
+    reject(&DecoderCounters::bad_checksum);
+  } else {
+    state_ = State::kCr;
+  }
+}
+
+bool GpadcDecoder::on_line_end(char c, Message& out) {
+  if (c == (state_ == State::kCr ? '\r' : '\n')) {
+    buf_[len_++] = c;
+    if (state_ == State::kCr) {
+      state_ = State::kLf;
+      return false;
+    }
+    return finish_line(out);
+  }
+  reject(&DecoderCounters::missing_line_end);
+  if (c == '$') {
+    start_sentence();
+  }
+  if (c == '\n') {
+    state_ = State::kIdle;
+  }
+  return false;
+}
+
+bool GpadcDecoder::on_byte(char c, Message& out) {
+  switch (state_) {
+    case State::kIdle:
+      on_idle(c);
+      return false;
+    case State::kSkip:
+      on_skip(c);
+      return false;
+    case State::kId:
+      on_id(c);
+      return false;
+    case State::kBody:
+      return on_body_stop(c, out);
+    case State::kStar:
+      on_star(c);
+      return false;
+    case State::kSum1:
+    case State::kSum2:
+      on_checksum_digit(c);
+      return false;
+    case State::kCr:
+    case State::kLf:
+      return on_line_end(c, out);
+  }
+  return false;
+}
+
 bool GpadcDecoder::poll(std::span<const char>& in, Message& out) {
   const char* p = in.data();
   const char* const end = p + in.size();
   bool done = false;
   while (p != end && !done) {
-    char c = *p++;
-    switch (state_) {
-      case State::kIdle:
-        if (c == '$') {
-          start_sentence();
-        } else if (c != '\r' && c != '\n') {
-          ++counters_.garbage_bytes;
-        }
-        break;
-
-      case State::kSkip:
-        if (c == '$') {
-          start_sentence();
-        } else if (c == '\n') {
-          state_ = State::kIdle;
-        }
-        break;
-
-      case State::kId:
-        if (c == ',') {
-          buf_[len_++] = c;
-          sum_ ^= static_cast<std::uint8_t>(c);
-          if (len_ == kFirstValue && same_id(buf_ + 1, kGpadcId)) {
-            kind_ = Kind::kGpadc;
-            state_ = State::kBody;
-          } else if (len_ == kFirstValue && same_id(buf_ + 1, kGpstsId)) {
-            kind_ = Kind::kGpsts;
-            state_ = State::kBody;
-          } else {
-            reject(&DecoderCounters::unknown_sentence);
-          }
-        } else if (c == '$') {
-          ++counters_.truncated;
-          start_sentence();
-        } else if (c == '*' || c == '\r' || c == '\n' || len_ >= kFirstValue) {
-          reject(&DecoderCounters::unknown_sentence);
-          if (c == '\n') {
-            state_ = State::kIdle;
-          }
-        } else {
-          buf_[len_++] = c;
-          sum_ ^= static_cast<std::uint8_t>(c);
-        }
-        break;
-
-      case State::kBody: {
-        // Fast path: copy and XOR the run of ordinary bytes, up to a special byte, the end of
-        // the input or the end of the buffer.
-        constexpr std::size_t kCap = 1 + kMaxBodyLength;
-        const char* q = p - 1;  // c == *q
-        const std::size_t room = kCap - len_;
-        const char* const limit = static_cast<std::size_t>(end - q) < room ? end : q + room;
-        char* dst = buf_ + len_;
-        std::uint8_t sum = sum_;
-        while (q != limit) {
-          const char ch = *q;
-          if (kSpecial[static_cast<unsigned char>(ch)]) {
-            break;
-          }
-          *dst++ = ch;
-          sum ^= static_cast<std::uint8_t>(ch);
-          ++q;
-        }
-        len_ = static_cast<std::size_t>(dst - buf_);
-        sum_ = sum;
-        if (q == end) {
-          goto out_of_input;
-        }
-        c = *q;
-        p = q + 1;
-        if (c == '$') {
-          ++counters_.truncated;
-          start_sentence();
-        } else if (c == '*' && kind_ == Kind::kGpsts) {
-          body_end_ = len_;
-          buf_[len_++] = c;
-          state_ = State::kSum1;
-        } else if (len_ >= kCap) {
-          reject(&DecoderCounters::too_long);
-          if (c == '\n') {
-            state_ = State::kIdle;
-          }
-        } else if (c == 'N') {
-          buf_[len_++] = c;
-          sum_ ^= static_cast<std::uint8_t>(c);
-          // ",N" ends a $GPADC field list; any other 'N' is rejected when the values are parsed.
-          if (kind_ == Kind::kGpadc && buf_[len_ - 2] == ',') {
-            done = finish_body_gpadc(out);
-          }
-        } else {  // '*', CR or LF before the end of the body
-          reject(kind_ == Kind::kGpadc ? &DecoderCounters::missing_terminator
-                                       : &DecoderCounters::missing_checksum);
-          if (c == '\n') {
-            state_ = State::kIdle;
-          }
-        }
+    if (state_ == State::kBody) {
+      // Fast path: the ordinary bytes of a body in one run; then the byte that stopped it.
+      p = copy_body_run(p, end);
+      if (p == end) {
         break;
       }
-
-      case State::kStar:
-        if (c == '*') {
-          body_end_ = len_;
-          buf_[len_++] = c;
-          state_ = State::kSum1;
-        } else {
-          reject(&DecoderCounters::missing_checksum);
-          if (c == '$') {
-            start_sentence();
-          }
-          if (c == '\n') {
-            state_ = State::kIdle;
-          }
-        }
-        break;
-
-      case State::kSum1:
-      case State::kSum2: {
-        const std::uint8_t h = hexv(c);
-        if (h == 0xFF) {
-          if (c == '$') {
-            ++counters_.truncated;
-            start_sentence();
-          } else {
-            reject(&DecoderCounters::bad_checksum);
-            if (c == '\n') {
-              state_ = State::kIdle;
-            }
-          }
-          break;
-        }
-        buf_[len_++] = c;
-        sum_rx_ = static_cast<std::uint8_t>((sum_rx_ << 4) | h);
-        if (state_ == State::kSum1) {
-          state_ = State::kSum2;
-        } else if (sum_rx_ != sum_) {
-          reject(&DecoderCounters::bad_checksum);
-        } else {
-          state_ = State::kCr;
-        }
-        break;
-      }
-
-      case State::kCr:
-      case State::kLf:
-        if (c == (state_ == State::kCr ? '\r' : '\n')) {
-          buf_[len_++] = c;
-          if (state_ == State::kCr) {
-            state_ = State::kLf;
-          } else {
-            done = finish_line(out);
-          }
-        } else {
-          reject(&DecoderCounters::missing_line_end);
-          if (c == '$') {
-            start_sentence();
-          }
-          if (c == '\n') {
-            state_ = State::kIdle;
-          }
-        }
-        break;
     }
+    done = on_byte(*p++, out);
   }
   counters_.bytes += static_cast<std::uint64_t>(p - in.data());
   in = in.subspan(static_cast<std::size_t>(p - in.data()));
   return done;
-
-out_of_input:
-  counters_.bytes += static_cast<std::uint64_t>(end - in.data());
-  in = in.subspan(in.size());
-  return false;
 }
 
 }  // namespace ahrs

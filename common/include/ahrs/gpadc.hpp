@@ -235,6 +235,23 @@ class GpadcDecoder {
   };
   enum class Kind : std::uint8_t { kUnknown, kGpadc, kGpsts };
 
+  // Bytes a body may hold in buf_ ('$' included).
+  static constexpr std::size_t kBodyCapacity = 1 + kMaxBodyLength;
+
+  // poll() in parts: one handler per state; each consumes one byte, true when it completed a
+  // message into `out`.
+  bool on_byte(char c, Message& out);
+  void on_idle(char c);
+  void on_skip(char c);
+  void on_id(char c);
+  /// kBody: copies the ordinary bytes from `p` on; returns the first byte not copied (a special
+  /// byte, a byte that does not fit, or `end`).
+  const char* copy_body_run(const char* p, const char* end);
+  bool on_body_stop(char c, Message& out);  // the byte that ended a body run
+  void on_star(char c);
+  void on_checksum_digit(char c);
+  bool on_line_end(char c, Message& out);
+
   void start_sentence();
   bool finish_body_gpadc(Message& out);  // at ",N": paper frame done (true) or wait for '*'
   bool finish_line(Message& out);        // at the final LF: parse the fields
