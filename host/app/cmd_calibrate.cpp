@@ -26,10 +26,7 @@
 namespace ahrs::app {
 namespace {
 
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::fprintf(stderr, "ahrs calibrate: error: %s\n", message.c_str());
-  throw CLI::RuntimeError(code);
-}
+constexpr Failure fail{"calibrate"};
 
 struct InputOptions {
   std::string codes;

@@ -50,7 +50,7 @@ void run_estimate(const EstimateOptions& o) {
   }
 
   eval::ImuCsvReader reader;
-  if (!reader.open(o.imu_csv).ok()) fail(1, reader.error());
+  if (auto s = reader.open(o.imu_csv); !s) fail(1, s.message());
   // Open the output only once the input header is good, so a bad input leaves no file behind.
   eval::AttitudeCsvWriter writer;
   if (!writer.open(o.out).ok()) fail(3, writer.error());
@@ -58,11 +58,11 @@ void run_estimate(const EstimateOptions& o) {
   eval::FilterRunner runner(std::move(*filter), frame);
   eval::ImuCsvRow row;
   while (true) {
-    Result<bool> got = reader.next(row);
+    host::Expected<bool> got = reader.next(row);
     if (!got) {
       (void)writer.close();
       if (o.out != "-") std::remove(o.out.c_str());  // no half-written output for a bad input
-      fail(1, reader.error());
+      fail(1, got.message());
     }
     if (!*got) break;
     if (!writer.write(runner.step(row)).ok()) fail(3, writer.error());

@@ -38,10 +38,7 @@ struct PlotOptions {
   std::string keep_csv;
 };
 
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::fprintf(stderr, "ahrs plot: error: %s\n", message.c_str());
-  throw CLI::RuntimeError(code);
-}
+constexpr Failure fail{"plot"};
 
 /// The plotting script: --script, else $AHRS_PLOT_SCRIPT, else share/ahrs/ next to an installed
 /// binary, else scripts/plot_attitude.py in the current directory or above the binary (build
@@ -90,13 +87,14 @@ void run_plot(const PlotOptions& o) {
   std::vector<std::string> filters = o.filters;
   if (filters.empty()) filters = {"gyro", std::string(est::AnyFilter::kDefaultName)};
   for (const std::string& f : filters) {
-    if (!est::AnyFilter::make(f)) fail(2, "--filter: unknown filter '" + f + "'");
+    if (!est::AnyFilter::make(f)) {
+      fail(2, "--filter: " + host::unknown_name_message("filter", f, est::AnyFilter::names()));
+    }
   }
   const std::string script = find_script(o.script);
 
-  eval::ImuCsvFile data;
-  std::string error;
-  if (!eval::read_imu_csv(o.imu_csv, data, error).ok()) fail(1, error);
+  const auto data = eval::read_imu_csv(o.imu_csv);
+  if (!data) fail(1, data.error());
 
   // Estimates go to --keep-csv DIR, or to a temporary directory removed afterwards.
   fs::path dir;
@@ -125,7 +123,7 @@ void run_plot(const PlotOptions& o) {
     const std::string path = (dir / (f + ".csv")).string();
     eval::AttitudeCsvWriter w;
     if (!w.open(path).ok()) fail(3, w.error());
-    for (const eval::ImuCsvRow& row : data.rows) {
+    for (const eval::ImuCsvRow& row : data->rows) {
       if (!w.write(runner.step(row)).ok()) fail(3, w.error());
     }
     if (!w.close().ok()) fail(3, w.error());

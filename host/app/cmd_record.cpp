@@ -13,39 +13,31 @@ void add_record_command(CLI::App& app) {
       "Record the board's raw frames with host receive times: serial -> raw log, CAN -> candump "
       "-l log (replay with `ahrs replay`, or `canplayer`)");
   RunFlags& f = *flags;
-  add_live_input_options(cmd, f);
-  add_processing_options(cmd, f, /*outputs=*/false);
-  f.opt["to"] = cmd->add_option("--to", f.v.record, "Log file to write")->required();
+  add_table_flags(cmd, f, io::kRecordCommand);
+  add_command_flags(cmd, f, /*live=*/true);
+  f.opt["--to"] = cmd->add_option("--to", f.v.session.record_path, "Log file to write")->required();
   cmd->footer(
       "Examples:\n"
       "  ahrs record --serial /dev/ttyUSB0 --to flight.log --duration 600\n"
       "  ahrs record --can can0 --to flight.candump\n"
       "Frames are decoded on the way only to report counters in the status line.");
   cmd->callback([flags] {
+    constexpr Failure fail{"record"};
     RunFlags& fl = *flags;
-    io::RunOptions o = merge_options("record", fl);
-    o.record = fl.v.record;
-    o.out.clear();
-    o.udp.clear();
-    if (o.serial.empty() && o.can.empty()) {
-      fail("record", "no input: give --serial DEV or --can IFACE", 2);
-    }
-    const bool can = !o.can.empty();
-    io::SessionConfig cfg;
-    std::string error;
-    if (!io::make_session_config(o, can ? io::InputKind::kCan : io::InputKind::kSerial,
-                                 can ? o.can : o.serial, /*calibration_optional=*/true, cfg,
-                                 error)) {
-      fail("record", error);
-    }
+    io::RunOptions o = merge_options(fail, fl);
+    o.session.record_path = fl.v.session.record_path;
+    o.session.out_path.clear();
+    o.session.udp_target.clear();
+    auto live = io::live_session_config(o, /*calibration_optional=*/true);
+    if (!live) fail(o.serial.empty() && o.can.empty() ? 2 : 1, live.error());  // 2: no input
+    io::SessionConfig cfg = std::move(*live);
     // No estimation output while recording: the start-up null is not needed.
     cfg.pipeline.still_timeout_s = 1e-9;
     cfg.duration_s = fl.duration_s;
-    auto session = io::Session::open(cfg, error);
-    if (!session) fail("record", error);
+    auto session = open_session(fail, cfg);
     std::fprintf(stderr, "ahrs record: %s -> %s\n", session->source().describe().c_str(),
-                 o.record.c_str());
-    run_session("record", *session, false);
+                 o.session.record_path.c_str());
+    run_session(fail, *session, false);
   });
 }
 

@@ -28,10 +28,8 @@ void add_replay_command(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingFile);
   RunFlags& f = state->flags;
-  add_processing_options(cmd, f, /*outputs=*/true);
-  f.opt["can-base-id"] = cmd->add_option("--can-base-id", f.v.can_base_id,
-                                         "First of the board's six CAN IDs (default 0x100)")
-                             ->check(CLI::Range(0, 0x7FA));
+  add_table_flags(cmd, f, io::kReplayCommand);
+  add_command_flags(cmd, f, /*live=*/false);
   cmd->add_flag("--realtime", state->realtime, "Pace by the recorded receive times");
   cmd->add_option("--speed", state->speed, "With --realtime: time scale (2 = twice as fast)")
       ->check(CLI::Range(0.001, 1000.0));
@@ -44,26 +42,23 @@ void add_replay_command(CLI::App& app) {
       "  ahrs replay capture.candump --calibration board.toml --filter paper --format jsonl\n"
       "The output is byte-identical for the same log and options.");
   cmd->callback([state] {
-    const RunFlags& fl = state->flags;
-    io::RunOptions o = merge_options("replay", fl);
-    if (fl.given("can-base-id")) o.can_base_id = fl.v.can_base_id;
-    o.record.clear();
-    io::SessionConfig cfg;
-    std::string error;
-    if (!io::make_session_config(o, io::InputKind::kLog, state->file, false, cfg, error)) {
-      fail("replay", error);
-    }
+    constexpr Failure fail{"replay"};
+    RunFlags& fl = state->flags;
+    io::RunOptions o = merge_options(fail, fl);
+    o.session.record_path.clear();
+    auto replay = io::make_session_config(o, io::InputKind::kLog, state->file, false);
+    if (!replay) fail(1, replay.error());
+    io::SessionConfig cfg = std::move(*replay);
     cfg.log.realtime = state->realtime;
     cfg.log.speed = state->speed;
     cfg.log.candump_interface = state->interface;
     cfg.line_buffered = state->realtime;
-    auto session = io::Session::open(cfg, error);
-    if (!session) fail("replay", error);
+    auto session = open_session(fail, cfg);
     const bool progress = !state->no_progress && ::isatty(STDERR_FILENO) == 1;
-    run_session("replay", *session, progress);
+    run_session(fail, *session, progress);
     if (session->pipeline().stats().samples == 0) {
-      fail("replay", state->file + ": no sample frames found in this file (" +
-                         session->source().describe() + ")");
+      fail(1, state->file + ": no sample frames found in this file (" +
+                  session->source().describe() + ")");
     }
   });
 }

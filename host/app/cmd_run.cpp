@@ -12,7 +12,6 @@ namespace {
 
 struct RunState {
   RunFlags flags;
-  std::string record;
 };
 
 // The compact live line for a terminal (10 updates per second at most).
@@ -42,10 +41,8 @@ void add_run_command(CLI::App& app) {
       "Live attitude from the board: serial or SocketCAN -> decode -> calibrate -> estimate -> "
       "CSV/JSON lines, UDP");
   RunFlags& f = state->flags;
-  add_live_input_options(cmd, f);
-  add_processing_options(cmd, f, /*outputs=*/true);
-  f.opt["record"] = cmd->add_option(
-      "--record", f.v.record, "Also record the raw input: raw log (serial) or candump log (CAN)");
+  add_table_flags(cmd, f, io::kRunCommand);
+  add_command_flags(cmd, f, /*live=*/true);
   cmd->footer(
       "Examples:\n"
       "  ahrs run --serial /dev/ttyUSB0 --baud 460800 --calibration board.toml\n"
@@ -53,31 +50,24 @@ void add_run_command(CLI::App& app) {
       "  ahrs run --config /etc/ahrs/ahrs.toml\n"
       "Flags override the --config file. The output schema is in docs/host.md.");
   cmd->callback([state] {
-    const RunFlags& fl = state->flags;
-    io::RunOptions o = merge_options("run", fl);
-    if (o.serial.empty() && o.can.empty()) {
-      fail("run",
-           "no input: give --serial DEV or --can IFACE (or input.serial/input.can in --config)", 2);
-    }
-    const bool can = !o.can.empty();
-    io::SessionConfig cfg;
-    std::string error;
+    constexpr Failure fail{"run"};
+    RunFlags& fl = state->flags;
+    io::RunOptions o = merge_options(fail, fl);
     // A terminal on stdout and no explicit output choice: a compact updating line instead.
-    const bool live_line = o.out == "-" && !fl.given("out") && !fl.given("format") &&
-                           fl.config.empty() && ::isatty(STDOUT_FILENO) == 1;
-    if (live_line) o.out.clear();
-    if (!io::make_session_config(o, can ? io::InputKind::kCan : io::InputKind::kSerial,
-                                 can ? o.can : o.serial, false, cfg, error)) {
-      fail("run", error);
-    }
+    const bool live_line = o.session.out_path == "-" && !fl.given("--out") &&
+                           !fl.given("--format") && fl.config.empty() &&
+                           ::isatty(STDOUT_FILENO) == 1;
+    if (live_line) o.session.out_path.clear();
+    auto live = io::live_session_config(o, /*calibration_optional=*/false);
+    if (!live) fail(o.serial.empty() && o.can.empty() ? 2 : 1, live.error());  // 2: no input
+    io::SessionConfig cfg = std::move(*live);
     cfg.duration_s = fl.duration_s;
     cfg.line_buffered = true;
-    auto session = io::Session::open(cfg, error);
-    if (!session) fail("run", error);
+    auto session = open_session(fail, cfg);
     std::fprintf(stderr, "ahrs run: reading %s\n", session->source().describe().c_str());
     auto line = std::make_shared<LiveLine>();
     if (live_line) session->set_callback([line](const io::AttitudeRecord& r) { line->show(r); });
-    run_session("run", *session, false);
+    run_session(fail, *session, false);
     if (live_line) std::printf("\n");
   });
 }

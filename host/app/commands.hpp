@@ -1,12 +1,35 @@
 // Subcommands of `ahrs`. Each lives in cmd_<name>.cpp and registers itself on the app with
 // add_<name>_command(); main.cpp calls them in the order they appear in `ahrs --help`.
-// A subcommand's callback throws CLI::RuntimeError(message, exit_code) or returns normally;
-// exceptions stop at main().
+// A subcommand's callback fails through its Failure (below) or returns normally; exceptions
+// stop at main().
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
+#include <string_view>
+
+#include "ahrs/host/expected.hpp"
 
 namespace ahrs::app {
+
+/// How a subcommand fails: "ahrs NAME: error: MESSAGE" on stderr, then CLI::RuntimeError(code)
+/// ends the program with that exit code.
+///   constexpr Failure fail{"calibrate"};
+///   if (!f) fail(1, f.error());
+class Failure {
+ public:
+  constexpr explicit Failure(const char* command) : command_(command) {}
+  [[noreturn]] void operator()(int code, std::string_view message) const {
+    std::fprintf(stderr, "ahrs %s: error: %.*s\n", command_, static_cast<int>(message.size()),
+                 message.data());
+    throw CLI::RuntimeError(code);
+  }
+  [[noreturn]] void operator()(int code, const host::Error& e) const { (*this)(code, e.message); }
+  [[nodiscard]] const char* command() const { return command_; }
+
+ private:
+  const char* command_;
+};
 
 void add_version_command(CLI::App& app);
 void add_run_command(CLI::App& app);

@@ -1,5 +1,6 @@
-// Options shared by `ahrs run`, `ahrs record` and `ahrs replay`: registration on a CLI11
-// subcommand, the config file, and the merge "defaults < config file < command-line flags".
+// Options shared by `ahrs run`, `ahrs record` and `ahrs replay`: the flags of the option table
+// (ahrs/io/options.hpp) registered on a CLI11 subcommand, the config file, and the merge
+// "defaults < config file < command-line flags".
 #pragma once
 
 #include <unistd.h>
@@ -11,8 +12,9 @@
 #include <memory>
 #include <string>
 
-#include "ahrs/est/filters.hpp"
 #include "ahrs/io/config.hpp"
+#include "ahrs/io/options.hpp"
+#include "commands.hpp"
 
 namespace ahrs::app {
 
@@ -20,129 +22,114 @@ namespace ahrs::app {
 struct RunFlags {
   io::RunOptions v;  ///< values of the flags (defaults where not given)
   std::string config;
-  std::string frame = "ned";
-  std::string format = "csv";
-  std::string udp_format = "binary";
   double duration_s = 0.0;
-  std::map<std::string, CLI::Option*> opt;  ///< by long name
+  std::map<std::string, std::string, std::less<>> choice;  ///< choice flags' text, by flag
+  std::map<std::string, CLI::Option*, std::less<>> opt;    ///< by flag ("--baud")
 
-  bool given(const std::string& name) const {
-    auto it = opt.find(name);
+  bool given(std::string_view flag) const {
+    auto it = opt.find(flag);
     return it != opt.end() && it->second->count() > 0;
   }
 };
 
-inline std::vector<std::string> filter_names() {
-  std::vector<std::string> v;
-  for (auto n : est::AnyFilter::names()) v.emplace_back(n);
-  return v;
+/// The help of a table option on the command line: its help, its choices or range and unit,
+/// and its default.
+inline std::string flag_help(const io::RunOption& o) {
+  io::RunOptions defaults;
+  std::string h(o.help);
+  h[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(h[0])));
+  if (const auto* choice = std::get_if<io::ChoiceRef>(&o.binding)) {
+    h += ": ";
+    for (std::size_t i = 0; i < choice->names.size(); ++i) {
+      h += (i > 0 ? ", " : "") + std::string(choice->names[i]);
+    }
+  } else if (!o.unit.empty()) {
+    h += ", " + std::string(o.unit);
+  }
+  const std::string d = o.value_text(defaults);
+  if (!std::holds_alternative<io::OptionRef<bool>>(o.binding) && d != "\"\"") {
+    h += " (default " + d + ")";
+  }
+  return h;
 }
 
-/// Input options of live commands (--serial, --can, --baud, --can-base-id, --wait).
-inline void add_live_input_options(CLI::App* cmd, RunFlags& f) {
-  auto* serial =
-      cmd->add_option("--serial", f.v.serial, "Serial device of the board (e.g. /dev/ttyUSB0)");
-  auto* can =
-      cmd->add_option("--can", f.v.can, "SocketCAN interface of the board (e.g. can0, vcan0)");
-  serial->excludes(can);
-  f.opt["serial"] = serial;
-  f.opt["can"] = can;
-  f.opt["baud"] =
-      cmd->add_option("--baud", f.v.baud, "Serial baud rate (115200, 230400, 460800, 921600)")
-          ->check(CLI::Range(9600u, 4000000u))
-          ->default_str("115200");
-  f.opt["can-base-id"] = cmd->add_option("--can-base-id", f.v.can_base_id,
-                                         "First of the board's six CAN IDs (e.g. 0x100)")
-                             ->check(CLI::Range(0, 0x7FA))
-                             ->default_str("0x100");
-  f.opt["wait"] = cmd->add_flag("--wait", f.v.wait_for_device,
-                                "Start even if the device/interface is not there yet (retry)");
-  f.opt["duration"] = cmd->add_option("--duration", f.duration_s,
-                                      "Stop after this many seconds (default: run until stopped)")
-                          ->check(CLI::NonNegativeNumber);
+/// Adds the flags of the table options that `command` (an io::RunCommand bit) has.
+inline void add_table_flags(CLI::App* cmd, RunFlags& f, std::uint8_t command) {
+  for (const io::RunOption& o : io::run_option_table()) {
+    if (o.flag.empty() || (o.commands & command) == 0) continue;
+    const std::string flag(o.flag);
+    const std::string help = flag_help(o);
+    CLI::Option* added = std::visit(
+        [&](const auto& b) -> CLI::Option* {
+          using B = std::decay_t<decltype(b)>;
+          if constexpr (std::is_same_v<B, io::ChoiceRef>) {
+            std::vector<std::string> names(b.names.begin(), b.names.end());
+            return cmd->add_option(flag, f.choice[flag], help)->check(CLI::IsMember(names));
+          } else if constexpr (std::is_same_v<B, io::OptionRef<bool>>) {
+            return cmd->add_flag(flag, b(f.v), help);
+          } else if constexpr (std::is_same_v<B, io::OptionRef<std::string>>) {
+            CLI::Option* x = cmd->add_option(flag, b(f.v), help);
+            if (o.text == io::TextKind::kInputFile) x->check(CLI::ExistingFile);
+            return x;
+          } else if constexpr (std::is_same_v<B, io::OptionRef<double>>) {
+            return cmd->add_option(flag, b(f.v), help)->check(CLI::Range(o.range.lo, o.range.hi));
+          } else {
+            return cmd->add_option(flag, b(f.v), help)
+                ->check(CLI::Range(static_cast<std::int64_t>(o.range.lo),
+                                   static_cast<std::int64_t>(o.range.hi)));
+          }
+        },
+        o.binding);
+    f.opt[flag] = added;
+  }
+  // Options that exclude each other on the command line too (registered once per pair).
+  const auto& table = io::run_option_table();
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    for (std::size_t j = i + 1; j < table.size(); ++j) {
+      const bool pair = table[i].section == table[j].section && table[i].excludes == table[j].name;
+      const auto a = f.opt.find(table[i].flag), b = f.opt.find(table[j].flag);
+      if (pair && a != f.opt.end() && b != f.opt.end()) a->second->excludes(b->second);
+    }
+  }
 }
 
-/// Processing and output options (all three commands).
-inline void add_processing_options(CLI::App* cmd, RunFlags& f, bool outputs) {
-  f.opt["config"] =
+/// The flags of a command that are not configuration (--config, --duration for live input).
+inline void add_command_flags(CLI::App* cmd, RunFlags& f, bool live) {
+  f.opt["--config"] =
       cmd->add_option("--config", f.config, "Configuration file (TOML, see docs/host.md)")
           ->check(CLI::ExistingFile);
-  f.opt["calibration"] =
-      cmd->add_option("--calibration", f.v.calibration_file, "Calibration file (TOML schema v1)")
-          ->check(CLI::ExistingFile);
-  f.opt["rate"] =
-      cmd->add_option("--rate", f.v.rate_hz,
-                      "Board sample rate in Hz until the board reports its own (default 100)")
-          ->check(CLI::Range(0.1, 10000.0));
-  f.opt["still"] = cmd->add_option("--still", f.v.still_s,
-                                   "Start-up still period for the gyro null, s (default 2)")
-                       ->check(CLI::Range(0.01, 300.0));
-  f.opt["still-timeout"] =
-      cmd->add_option("--still-timeout", f.v.still_timeout_s,
-                      "Run with the nominal gyro null (flagged) after this many s without a still "
-                      "start-up; 0: wait forever (default 10)")
-          ->check(CLI::Range(0.0, 86400.0));
-  f.opt["status-interval"] = cmd->add_option("--status-interval", f.v.status_interval_s,
-                                             "Status line period on stderr, s (0: off; default 5)")
-                                 ->check(CLI::Range(0.0, 86400.0));
-  if (!outputs) return;
-  f.opt["filter"] = cmd->add_option("--filter", f.v.filter, "Filter: mekf (default), paper, gyro")
-                        ->check(CLI::IsMember(filter_names()));
-  f.opt["frame"] =
-      cmd->add_option("--frame", f.frame, "Navigation frame of the output: ned (default) or enu")
-          ->check(CLI::IsMember({"ned", "enu"}));
-  f.opt["out"] =
-      cmd->add_option("--out", f.v.out, "Output file, '-' for stdout (default), '' for none");
-  f.opt["format"] = cmd->add_option("--format", f.format, "Output format: csv (default) or jsonl")
-                        ->check(CLI::IsMember({"csv", "jsonl"}));
-  f.opt["udp"] = cmd->add_option(
-      "--udp", f.v.udp, "Send one UDP datagram per sample to HOST:PORT (PORT alone: 127.0.0.1)");
-  f.opt["udp-format"] =
-      cmd->add_option("--udp-format", f.udp_format, "UDP datagrams: binary (default) or jsonl")
-          ->check(CLI::IsMember({"binary", "jsonl"}));
-}
-
-/// Prints "ahrs CMD: error: MESSAGE" and throws the CLI11 runtime error (exit code `code`).
-[[noreturn]] inline void fail(const char* cmd, const std::string& message, int code = 1) {
-  std::fprintf(stderr, "ahrs %s: error: %s\n", cmd, message.c_str());
-  throw CLI::RuntimeError(code);
+  if (!live) return;
+  f.opt["--duration"] = cmd->add_option("--duration", f.duration_s,
+                                        "Stop after this many seconds (default: run until stopped)")
+                            ->check(CLI::NonNegativeNumber);
 }
 
 /// Merges defaults < --config file < flags into the final options.
-inline io::RunOptions merge_options(const char* cmd, const RunFlags& f) {
+inline io::RunOptions merge_options(const Failure& fail, RunFlags& f) {
   io::RunOptions o;
-  std::string error;
-  if (!f.config.empty() && !io::load_config_file(f.config, o, error)) fail(cmd, error, 2);
-  const io::RunOptions& v = f.v;
-  auto take = [&](const char* name, auto& dst, const auto& src) {
-    if (f.given(name)) dst = src;
-  };
-  if (f.given("serial")) {
-    o.serial = v.serial;
-    o.can.clear();
+  if (!f.config.empty()) {
+    if (auto s = io::load_config_file(f.config, o); !s) fail(2, s.error());
   }
-  if (f.given("can")) {
-    o.can = v.can;
-    o.serial.clear();
+  for (const io::RunOption& opt : io::run_option_table()) {
+    if (opt.flag.empty() || !f.given(opt.flag)) continue;
+    if (const auto* choice = std::get_if<io::ChoiceRef>(&opt.binding)) {
+      choice->set(o, f.choice[std::string(opt.flag)]);
+    } else {
+      opt.copy(o, f.v);
+    }
+    // A flag replaces what the file gave for the option it excludes (--serial over input.can).
+    for (const io::RunOption& other : io::run_option_table()) {
+      if (other.section == opt.section && other.name == opt.excludes) {
+        io::RunOptions defaults;
+        other.copy(o, defaults);
+      }
+    }
   }
-  take("baud", o.baud, v.baud);
-  take("can-base-id", o.can_base_id, v.can_base_id);
-  if (f.given("wait")) o.wait_for_device = true;
-  take("calibration", o.calibration_file, v.calibration_file);
-  take("rate", o.rate_hz, v.rate_hz);
-  take("still", o.still_s, v.still_s);
-  take("still-timeout", o.still_timeout_s, v.still_timeout_s);
-  take("status-interval", o.status_interval_s, v.status_interval_s);
-  take("filter", o.filter, v.filter);
-  if (f.given("frame")) (void)io::parse_nav_frame(f.frame, o.frame);
-  take("out", o.out, v.out);
-  if (f.given("format")) (void)io::parse_output_format(f.format, o.format);
-  take("udp", o.udp, v.udp);
-  if (f.given("udp-format")) (void)io::parse_udp_format(f.udp_format, o.udp_format);
-  take("record", o.record, v.record);
-  if (!o.udp.empty()) {
-    sockaddr_in addr{};
-    if (!io::parse_udp_target(o.udp, addr, error)) fail(cmd, error, 2);
+  for (const io::RunOption& opt : io::run_option_table()) {
+    if (!opt.check) continue;
+    const auto* text = std::get_if<io::OptionRef<std::string>>(&opt.binding);
+    if (text == nullptr) continue;
+    if (auto s = opt.check((*text)(o)); !s) fail(2, s.error());
   }
   return o;
 }
@@ -157,12 +144,20 @@ inline void install_stop_handlers() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
+/// Opens the session or fails (exit code 1).
+inline std::unique_ptr<io::Session> open_session(const Failure& fail,
+                                                 const io::SessionConfig& cfg) {
+  auto session = io::Session::open(cfg);
+  if (!session) fail(1, session.error());
+  return std::move(*session);
+}
+
 /// Runs a session to its end; prints the summary; exit code: 0 ok, 1 input failure.
-inline void run_session(const char* cmd, io::Session& s, bool progress) {
+inline void run_session(const Failure& fail, io::Session& s, bool progress) {
   install_stop_handlers();
-  const Status st = s.run(&g_stop, progress);
+  const auto st = s.run(&g_stop, progress);
   std::fprintf(stderr, "%s\n", s.summary().c_str());
-  if (!st.ok()) fail(cmd, s.error_text());
+  if (!st) fail(1, st.error());
 }
 
 }  // namespace ahrs::app

@@ -1,12 +1,10 @@
 # ahrs_cal: calibration on the host. The calibration file (TOML schema v1) and the fits beyond the
 # paper (six-position accelerometer least squares, magnetometer ellipsoid). The fixed-point step
 # itself is common/ (the same code as on the board).
-find_package(tomlplusplus REQUIRED)
 add_library(ahrs_cal STATIC
   src/calibration_file.cpp
   src/host_calibration.cpp
   src/fits.cpp
   src/code_csv.cpp)
 target_include_directories(ahrs_cal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ahrs_cal PUBLIC ahrs_common PRIVATE Eigen3::Eigen tomlplusplus::tomlplusplus
-                      ahrs_warnings)
+target_link_libraries(ahrs_cal PUBLIC ahrs_host_core ahrs_common PRIVATE Eigen3::Eigen ahrs_warnings)

@@ -6,270 +6,128 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <set>
 #include <sstream>
 #include <system_error>
 
-#include <toml++/toml.h>
+#include "ahrs/host/toml_reader.hpp"
 
 namespace ahrs::cal {
 namespace {
 
-// Collects the first error with the key path and line.
-class Ctx {
- public:
-  explicit Ctx(std::string_view source) : source_(source) {}
+using host::Error;
+using host::Expected;
+using host::Range;
+using host::TomlTable;
 
-  Error error(const std::string& key, const std::string& what, const toml::node* at) const {
-    std::string m = std::string(source_) + ": " + key + ": " + what;
-    if (at != nullptr && at->source().begin.line > 0) {
-      m += " (line " + std::to_string(at->source().begin.line) + ")";
-    }
-    return Error{m};
-  }
-  [[nodiscard]] std::string_view source() const { return source_; }
+constexpr Range kCodeRange{0, 65535};
+constexpr Range kReferenceRange{0, 2048, /*lo_open=*/true, /*hi_open=*/true};
+constexpr Range kSensitivityRange{0, 4294.967295, /*lo_open=*/true, false, "mV/(deg/s)"};
+constexpr Range kNullRange{0, 65535, false, false, "codes"};
+constexpr Range kOffsetRange{-1e6, 1e6};
+constexpr Range kMountingRange{-1, 1};
 
- private:
-  std::string_view source_;
-};
-
-using Allowed = std::set<std::string_view>;
-
-std::optional<Error> check_keys(const Ctx& ctx, const toml::table& t, const std::string& prefix,
-                                const Allowed& allowed) {
-  for (auto&& [k, v] : t) {
-    if (allowed.count(k.str()) == 0) {
-      return ctx.error(prefix + std::string(k.str()), "unknown key", &v);
-    }
-  }
-  return std::nullopt;
+Expected<void> read_version(const TomlTable& root) {
+  std::int64_t v = 0;
+  return root.get_required("version", v, Range{}).and_then([&]() -> Expected<void> {
+    if (v == 1) return {};
+    return root.error("version", "unsupported schema version " + std::to_string(v) +
+                                     " (this program reads version 1)");
+  });
 }
 
-std::string join(const std::string& prefix, std::string_view key) {
-  return prefix.empty() ? std::string(key) : prefix + "." + std::string(key);
-}
-
-// A number (integer or float) node as a finite double.
-std::optional<double> number(const toml::node& n) {
-  if (auto i = n.as_integer()) return static_cast<double>(i->get());
-  if (auto f = n.as_floating_point()) {
-    if (std::isfinite(f->get())) return f->get();
-  }
-  return std::nullopt;
-}
-
-Expected<const toml::table*> table_at(const Ctx& ctx, const toml::table& root, std::string_view key,
-                                      bool required, const std::string& prefix = "") {
-  const toml::node* n = root.get(key);
-  if (n == nullptr) {
-    if (required) return ctx.error(join(prefix, key), "missing (required table)", nullptr);
-    return static_cast<const toml::table*>(nullptr);
-  }
-  if (!n->is_table()) return ctx.error(join(prefix, key), "expected a table", n);
-  return n->as_table();
-}
-
-Expected<std::array<std::uint16_t, 3>> code_triple(const Ctx& ctx, const toml::table& t,
-                                                   const std::string& key_path,
-                                                   std::string_view key) {
-  const char* what = "expected integer 0..65535";
-  const toml::node* n = t.get(key);
-  if (n == nullptr) return ctx.error(key_path, "missing (expected [x, y, z] codes)", nullptr);
-  const toml::array* a = n->as_array();
-  if (a == nullptr || a->size() != 3) {
-    return ctx.error(key_path, "expected an array of 3 integers 0..65535", n);
-  }
-  std::array<std::uint16_t, 3> out{};
-  for (std::size_t i = 0; i < 3; ++i) {
-    const toml::node& e = (*a)[i];
-    const std::string ek = key_path + "[" + std::to_string(i) + "]";
-    auto v = e.as_integer();
-    if (v == nullptr || v->get() < 0 || v->get() > 65535) return ctx.error(ek, what, &e);
-    out[i] = static_cast<std::uint16_t>(v->get());
-  }
-  return out;
-}
-
-Expected<Vector3> number_triple(const Ctx& ctx, const toml::table& t, const std::string& key_path,
-                                std::string_view key, double lo, double hi, bool lo_open,
-                                const char* what) {
-  const toml::node* n = t.get(key);
-  if (n == nullptr) return ctx.error(key_path, std::string("missing (") + what + ")", nullptr);
-  const toml::array* a = n->as_array();
-  if (a == nullptr || a->size() != 3) {
-    return ctx.error(key_path, std::string("expected an array of 3 numbers (") + what + ")", n);
-  }
-  Vector3 out{};
-  for (std::size_t i = 0; i < 3; ++i) {
-    const toml::node& e = (*a)[i];
-    const std::string ek = key_path + "[" + std::to_string(i) + "]";
-    auto v = number(e);
-    if (!v || (lo_open ? *v <= lo : *v < lo) || *v > hi) return ctx.error(ek, what, &e);
-    out[i] = *v;
-  }
-  return out;
-}
-
-Expected<AffineCorrection> correction_at(const Ctx& ctx, const toml::table& t,
-                                         const std::string& prefix) {
-  if (auto e = check_keys(ctx, t, prefix + ".", {"matrix", "offset"})) return *e;
+// [accel.correction] / [mag.correction]: absent leaves `out` empty.
+Expected<void> read_correction(const TomlTable& sensor, std::optional<AffineCorrection>& out) {
+  auto t = sensor.table("correction");
+  if (!t) return t.error();
+  if (!*t) return {};
   AffineCorrection c;
-  if (const toml::node* m = t.get("matrix")) {
-    const toml::array* rows = m->as_array();
-    if (rows == nullptr || rows->size() != 3) {
-      return ctx.error(prefix + ".matrix", "expected 3 rows of 3 numbers", m);
-    }
-    for (std::size_t i = 0; i < 3; ++i) {
-      const toml::array* row = (*rows)[i].as_array();
-      if (row == nullptr || row->size() != 3) {
-        return ctx.error(prefix + ".matrix[" + std::to_string(i) + "]", "expected 3 numbers",
-                         &(*rows)[i]);
-      }
-      for (std::size_t j = 0; j < 3; ++j) {
-        auto v = number((*row)[j]);
-        if (!v) {
-          return ctx.error(prefix + ".matrix[" + std::to_string(i) + "][" + std::to_string(j) + "]",
-                           "expected a finite number", &(*row)[j]);
-        }
-        c.matrix[i][j] = *v;
-      }
-    }
-  }
-  if (t.get("offset") != nullptr) {
-    auto o = number_triple(ctx, t, prefix + ".offset", "offset", -1e6, 1e6, false,
-                           "expected a finite number");
-    if (!o) return Error{o.error()};
-    c.offset = *o;
-  }
-  return c;
+  const TomlTable& ct = **t;
+  return ct.only({"matrix", "offset"})
+      .and_then([&] { return ct.get("matrix", c.matrix); })
+      .and_then([&] { return ct.get("offset", c.offset, kOffsetRange); })
+      .and_then([&]() -> Expected<void> {
+        out = c;
+        return {};
+      });
 }
 
-Expected<CalibrationFile> parse_table(const Ctx& ctx, const toml::table& root) {
-  CalibrationFile f;
-  if (auto e = check_keys(
-          ctx, root, "",
-          {"version", "g_mps2", "mag_field_gauss", "accel", "mag", "gyro", "mounting"})) {
-    return *e;
-  }
-  // version
-  {
-    const toml::node* n = root.get("version");
-    if (n == nullptr) return ctx.error("version", "missing (expected 1)", nullptr);
-    auto v = n->as_integer();
-    if (v == nullptr) return ctx.error("version", "expected integer 1", n);
-    if (v->get() != 1) {
-      return ctx.error("version",
-                       "unsupported schema version " + std::to_string(v->get()) +
-                           " (this program reads version 1)",
-                       n);
-    }
-  }
-  auto scalar = [&](std::string_view key, double def, double hi,
-                    const char* what) -> Expected<double> {
-    const toml::node* n = root.get(key);
-    if (n == nullptr) return def;
-    auto v = number(*n);
-    if (!v || *v <= 0 || *v >= hi) return ctx.error(std::string(key), what, n);
-    return *v;
-  };
-  auto g = scalar("g_mps2", 9.81, 2048.0, "expected a number 0 < g < 2048");
-  if (!g) return Error{g.error()};
-  f.g_mps2 = *g;
-  auto field = scalar("mag_field_gauss", 0.6, 2048.0, "expected a number 0 < field < 2048");
-  if (!field) return Error{field.error()};
-  f.mag_field_gauss = *field;
-
-  for (const char* sensor : {"accel", "mag"}) {
-    auto t = table_at(ctx, root, sensor, true);
-    if (!t) return Error{t.error()};
-    const std::string p(sensor);
-    if (auto e = check_keys(ctx, **t, p + ".", {"max", "min", "correction"})) return *e;
-    auto mx = code_triple(ctx, **t, p + ".max", "max");
-    if (!mx) return Error{mx.error()};
-    auto mn = code_triple(ctx, **t, p + ".min", "min");
-    if (!mn) return Error{mn.error()};
+// [accel] / [mag]: max and min codes (max > min per axis) and the optional correction.
+Expected<void> read_max_min(const TomlTable& root, const char* sensor,
+                            std::array<std::uint16_t, 3>& max, std::array<std::uint16_t, 3>& min,
+                            std::optional<AffineCorrection>& correction) {
+  auto t = root.required_table(sensor);
+  if (!t) return t.error();
+  auto max_above_min = [&]() -> Expected<void> {
     for (std::size_t i = 0; i < 3; ++i) {
-      if ((*mx)[i] <= (*mn)[i]) {
-        return ctx.error(p + ".max[" + std::to_string(i) + "]",
-                         "must be greater than " + p + ".min[" + std::to_string(i) + "] (got " +
-                             std::to_string((*mx)[i]) + " <= " + std::to_string((*mn)[i]) + ")",
-                         (*t)->get("max"));
-      }
+      if (max[i] > min[i]) continue;
+      const std::string axis = "[" + std::to_string(i) + "]";
+      return t->error_at(t->key_of("max") + axis, t->node("max"),
+                         "must be greater than " + t->key_of("min") + axis + " (got " +
+                             std::to_string(max[i]) + " <= " + std::to_string(min[i]) + ")");
     }
-    auto c = table_at(ctx, **t, "correction", false, p);
-    if (!c) return Error{c.error()};
-    std::optional<AffineCorrection> corr;
-    if (*c != nullptr) {
-      auto cc = correction_at(ctx, **c, p + ".correction");
-      if (!cc) return Error{cc.error()};
-      corr = *cc;
-    }
-    if (p == "accel") {
-      f.accel_max = *mx;
-      f.accel_min = *mn;
-      f.accel_correction = corr;
-    } else {
-      f.mag_max = *mx;
-      f.mag_min = *mn;
-      f.mag_correction = corr;
-    }
-  }
+    return {};
+  };
+  return t->only({"max", "min", "correction"})
+      .and_then([&] { return t->get_required("max", max, kCodeRange); })
+      .and_then([&] { return t->get_required("min", min, kCodeRange); })
+      .and_then(max_above_min)
+      .and_then([&] { return read_correction(*t, correction); });
+}
 
-  {
-    auto t = table_at(ctx, root, "gyro", true);
-    if (!t) return Error{t.error()};
-    if (auto e = check_keys(ctx, **t, "gyro.", {"sensitivity_mv_per_dps", "null"})) return *e;
-    auto s = number_triple(ctx, **t, "gyro.sensitivity_mv_per_dps", "sensitivity_mv_per_dps", 0,
-                           4294.967295, true, "expected a number 0 < S <= 4294.967295 mV/(deg/s)");
-    if (!s) return Error{s.error()};
-    f.gyro_sensitivity_mv_per_dps = *s;
-    if ((*t)->get("null") != nullptr) {
-      auto n = number_triple(ctx, **t, "gyro.null", "null", 0, 65535, false,
-                             "expected a number 0..65535 (codes)");
-      if (!n) return Error{n.error()};
-      f.gyro_null_codes = *n;
-    }
-  }
+Expected<void> read_gyro(const TomlTable& root, CalibrationFile& f) {
+  auto t = root.required_table("gyro");
+  if (!t) return t.error();
+  return t->only({"sensitivity_mv_per_dps", "null"})
+      .and_then([&] {
+        return t->get_required("sensitivity_mv_per_dps", f.gyro_sensitivity_mv_per_dps,
+                               kSensitivityRange);
+      })
+      .and_then([&]() -> Expected<void> {
+        if (!t->has("null")) return {};
+        Vector3 null{};
+        auto s = t->get("null", null, kNullRange);
+        if (s) f.gyro_null_codes = null;
+        return s;
+      });
+}
 
-  {
-    auto t = table_at(ctx, root, "mounting", false);
-    if (!t) return Error{t.error()};
-    if (*t != nullptr) {
-      if (auto e = check_keys(ctx, **t, "mounting.", {"matrix"})) return *e;
-      const toml::node* m = (*t)->get("matrix");
-      if (m == nullptr) return ctx.error("mounting.matrix", "missing", nullptr);
-      const toml::array* rows = m->as_array();
-      if (rows == nullptr || rows->size() != 3) {
-        return ctx.error("mounting.matrix", "expected 3 rows of 3 integers -1/0/1", m);
-      }
-      for (std::size_t i = 0; i < 3; ++i) {
-        const toml::array* row = (*rows)[i].as_array();
-        const std::string rk = "mounting.matrix[" + std::to_string(i) + "]";
-        if (row == nullptr || row->size() != 3) {
-          return ctx.error(rk, "expected 3 integers -1/0/1", &(*rows)[i]);
-        }
-        for (std::size_t j = 0; j < 3; ++j) {
-          auto v = (*row)[j].as_integer();
-          if (v == nullptr || v->get() < -1 || v->get() > 1) {
-            return ctx.error(rk + "[" + std::to_string(j) + "]", "expected integer -1, 0 or 1",
-                             &(*row)[j]);
-          }
-          f.mounting[i][j] = static_cast<int>(v->get());
-        }
-      }
-      Mounting mt;
-      for (std::size_t i = 0; i < 3; ++i) {
-        for (std::size_t j = 0; j < 3; ++j)
-          mt.matrix[i][j] = static_cast<std::int8_t>(f.mounting[i][j]);
-      }
-      if (!mt.validate().ok()) {
-        return ctx.error("mounting.matrix",
-                         "not a signed permutation (each row and each column needs exactly one "
-                         "non-zero entry, -1 or 1)",
-                         m);
+Expected<void> read_mounting(const TomlTable& root, CalibrationFile& f) {
+  auto t = root.table("mounting");
+  if (!t) return t.error();
+  if (!*t) return {};
+  const TomlTable& mt = **t;
+  auto signed_permutation = [&]() -> Expected<void> {
+    Mounting m;
+    for (std::size_t i = 0; i < 3; ++i) {
+      for (std::size_t j = 0; j < 3; ++j) {
+        m.matrix[i][j] = static_cast<std::int8_t>(f.mounting[i][j]);
       }
     }
-  }
+    if (m.validate().ok()) return {};
+    return mt.error("matrix",
+                    "not a signed permutation (each row and each column needs exactly one "
+                    "non-zero entry, -1 or 1)");
+  };
+  return mt.only({"matrix"})
+      .and_then([&] { return mt.get_required("matrix", f.mounting, kMountingRange); })
+      .and_then(signed_permutation);
+}
+
+Expected<CalibrationFile> parse_table(const TomlTable& root) {
+  CalibrationFile f;
+  auto s =
+      root.only({"version", "g_mps2", "mag_field_gauss", "accel", "mag", "gyro", "mounting"})
+          .and_then([&] { return read_version(root); })
+          .and_then([&] { return root.get("g_mps2", f.g_mps2, kReferenceRange); })
+          .and_then([&] { return root.get("mag_field_gauss", f.mag_field_gauss, kReferenceRange); })
+          .and_then([&] {
+            return read_max_min(root, "accel", f.accel_max, f.accel_min, f.accel_correction);
+          })
+          .and_then(
+              [&] { return read_max_min(root, "mag", f.mag_max, f.mag_min, f.mag_correction); })
+          .and_then([&] { return read_gyro(root, f); })
+          .and_then([&] { return read_mounting(root, f); });
+  if (!s) return s.error();
   return f;
 }
 
@@ -327,27 +185,15 @@ Vector3 AffineCorrection::apply(const Vector3& x) const {
 
 Expected<CalibrationFile> parse_calibration_toml(std::string_view text,
                                                  std::string_view source_name) {
-  const Ctx ctx(source_name);
-  toml::table root;
-  try {
-    root = toml::parse(text, source_name);
-  } catch (const toml::parse_error& e) {
-    std::string m = std::string(source_name) + ":" + std::to_string(e.source().begin.line) +
-                    ": TOML syntax error: " + std::string(e.description());
-    return Error{m};
-  }
-  return parse_table(ctx, root);
+  auto doc = host::TomlDocument::parse(text, source_name);
+  if (!doc) return doc.error();
+  return parse_table(doc->root());
 }
 
 Expected<CalibrationFile> load_calibration_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    return Error{path.string() +
-                 ": cannot open: " + std::error_code(errno, std::generic_category()).message()};
-  }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_calibration_toml(ss.str(), path.string());
+  auto doc = host::TomlDocument::load(path);
+  if (!doc) return doc.error();
+  return parse_table(doc->root());
 }
 
 std::string to_toml(const CalibrationFile& f) {
@@ -377,33 +223,41 @@ std::string to_toml(const CalibrationFile& f) {
   return o.str();
 }
 
-Done save_calibration_file(const std::filesystem::path& path, const CalibrationFile& file) {
+Expected<void> save_calibration_file(const std::filesystem::path& path,
+                                     const CalibrationFile& file) {
   const std::filesystem::path tmp = path.string() + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) {
-      return Error{tmp.string() +
-                   ": cannot create: " + std::error_code(errno, std::generic_category()).message()};
+      return Error{StatusCode::kUnavailable,
+                   tmp.string() + ": cannot create: " +
+                       std::error_code(errno, std::generic_category()).message()};
     }
     out << to_toml(file);
     out.flush();
-    if (!out) return Error{tmp.string() + ": write failed"};
+    if (!out) return Error{StatusCode::kUnavailable, tmp.string() + ": write failed"};
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
-  if (ec) return Error{path.string() + ": cannot rename " + tmp.string() + ": " + ec.message()};
-  return std::monostate{};
+  if (ec) {
+    return Error{StatusCode::kUnavailable,
+                 path.string() + ": cannot rename " + tmp.string() + ": " + ec.message()};
+  }
+  return {};
 }
 
 Expected<CalibrationInput> to_input(const CalibrationFile& f, std::string_view source_name) {
-  const Ctx ctx(source_name);
+  // Checks after parsing: the key is named, the line is not known any more.
+  auto error = [&](const std::string& key, const std::string& what) {
+    return Error::at(StatusCode::kInvalidArgument, source_name, 0, key, what);
+  };
   CalibrationInput in;
   auto g = to_micro(f.g_mps2);
-  if (!g || *g > kReferenceMaxMicro) return ctx.error("g_mps2", "expected 0 < g < 2048", nullptr);
+  if (!g || *g > kReferenceMaxMicro) return error("g_mps2", "expected " + kReferenceRange.text());
   in.gravity_umps2 = *g;
   auto fld = to_micro(f.mag_field_gauss);
   if (!fld || *fld > kReferenceMaxMicro) {
-    return ctx.error("mag_field_gauss", "expected 0 < field < 2048", nullptr);
+    return error("mag_field_gauss", "expected " + kReferenceRange.text());
   }
   in.field_ugauss = *fld;
   in.accel_max = f.accel_max;
@@ -414,16 +268,15 @@ Expected<CalibrationInput> to_input(const CalibrationFile& f, std::string_view s
     for (const auto& [name, mx, mn] : {std::tuple{"accel", f.accel_max[i], f.accel_min[i]},
                                        std::tuple{"mag", f.mag_max[i], f.mag_min[i]}}) {
       if (mx <= mn) {
-        return ctx.error(
+        return error(
             std::string(name) + ".max[" + std::to_string(i) + "]",
-            "must be greater than " + std::string(name) + ".min[" + std::to_string(i) + "]",
-            nullptr);
+            "must be greater than " + std::string(name) + ".min[" + std::to_string(i) + "]");
       }
     }
     auto s = to_micro(f.gyro_sensitivity_mv_per_dps[i]);
     if (!s) {
-      return ctx.error("gyro.sensitivity_mv_per_dps[" + std::to_string(i) + "]",
-                       "expected 0 < S <= 4294.967295 mV/(deg/s) (1e-6 resolution)", nullptr);
+      return error("gyro.sensitivity_mv_per_dps[" + std::to_string(i) + "]",
+                   "expected " + kSensitivityRange.text() + " (1e-6 resolution)");
     }
     in.gyro_sensitivity_nv_per_dps[i] = *s;
   }
@@ -432,8 +285,7 @@ Expected<CalibrationInput> to_input(const CalibrationFile& f, std::string_view s
     for (std::size_t i = 0; i < 3; ++i) {
       const double q = std::round((*f.gyro_null_codes)[i] * 32768.0);
       if (!(q >= 0) || q > kNullMaxQ15) {
-        return ctx.error("gyro.null[" + std::to_string(i) + "]", "expected a number 0..65535",
-                         nullptr);
+        return error("gyro.null[" + std::to_string(i) + "]", "expected " + kNullRange.text());
       }
       n[i] = static_cast<std::int32_t>(q);
     }
@@ -445,7 +297,7 @@ Expected<CalibrationInput> to_input(const CalibrationFile& f, std::string_view s
     }
   }
   if (!in.mounting.validate().ok()) {
-    return ctx.error("mounting.matrix", "not a signed permutation", nullptr);
+    return error("mounting.matrix", "not a signed permutation");
   }
   return in;
 }

@@ -11,6 +11,9 @@
 #include "ahrs/gpadc.hpp"
 
 namespace ahrs::cal {
+
+using host::Error;
+using host::Expected;
 namespace {
 
 std::string_view trim(std::string_view s) {
@@ -120,8 +123,9 @@ Expected<std::vector<RawSample>> read_code_csv(std::istream& in, std::string_vie
 Expected<std::vector<RawSample>> read_code_csv(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) {
-    return Error{path.string() +
-                 ": cannot open: " + std::error_code(errno, std::generic_category()).message()};
+    return Error{StatusCode::kNotFound,
+                 path.string() +
+                     ": cannot open: " + std::error_code(errno, std::generic_category()).message()};
   }
   return read_code_csv(in, path.string());
 }
@@ -152,8 +156,9 @@ Expected<std::vector<RawSample>> read_gpadc_capture(const std::filesystem::path&
                                                     std::uint64_t* rejected) {
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    return Error{path.string() +
-                 ": cannot open: " + std::error_code(errno, std::generic_category()).message()};
+    return Error{StatusCode::kNotFound,
+                 path.string() +
+                     ": cannot open: " + std::error_code(errno, std::generic_category()).message()};
   }
   return read_gpadc_capture(in, path.string(), rejected);
 }

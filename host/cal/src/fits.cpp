@@ -10,6 +10,9 @@
 namespace ahrs::cal {
 namespace {
 
+using host::Error;
+using host::Expected;
+
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
 
@@ -213,27 +216,40 @@ Expected<AffineModel> fit_accel_six_position(const std::vector<AccelPosition>& p
   return m;
 }
 
-Expected<AffineModel> fit_mag_ellipsoid(const std::vector<Vector3>& mag_codes,
-                                        const EllipsoidFitConfig& cfg) {
-  const std::size_t count = mag_codes.size();
-  if (count < std::max<std::size_t>(cfg.min_points, 9)) {
-    return Error{"ellipsoid fit: " + std::to_string(count) + " points, need at least " +
-                 std::to_string(std::max<std::size_t>(cfg.min_points, 9)) +
-                 " from a sweep through many orientations"};
-  }
-  const auto n = static_cast<Eigen::Index>(count);
+namespace {
+
+// Magnetometer codes normalised for conditioning: x = (c - mu) / sigma, one row per point.
+struct NormalisedPoints {
   Vector3d mu = Vector3d::Zero();
-  for (const auto& c : mag_codes) mu += to_eigen(c);
-  mu /= static_cast<double>(count);
   double sigma = 0;
-  for (const auto& c : mag_codes) sigma += (to_eigen(c) - mu).squaredNorm();
-  sigma = std::sqrt(sigma / static_cast<double>(count));
-  if (!(sigma > 0.5)) return Error{"ellipsoid fit: the magnetometer codes do not change"};
-  Eigen::MatrixXd x(n, 3);
+  Eigen::MatrixXd x;
+};
+
+NormalisedPoints normalise(const std::vector<Vector3>& codes) {
+  NormalisedPoints p;
+  const std::size_t count = codes.size();
+  for (const auto& c : codes) p.mu += to_eigen(c);
+  p.mu /= static_cast<double>(count);
+  for (const auto& c : codes) p.sigma += (to_eigen(c) - p.mu).squaredNorm();
+  p.sigma = std::sqrt(p.sigma / static_cast<double>(count));
+  if (!(p.sigma > 0.5)) return p;  // the caller refuses it: the codes do not change
+  const auto n = static_cast<Eigen::Index>(count);
+  p.x.resize(n, 3);
   for (Eigen::Index k = 0; k < n; ++k) {
-    x.row(k) = ((to_eigen(mag_codes[static_cast<std::size_t>(k)]) - mu) / sigma).transpose();
+    p.x.row(k) = ((to_eigen(codes[static_cast<std::size_t>(k)]) - p.mu) / p.sigma).transpose();
   }
-  // Algebraic fit: p^T [x^2 y^2 z^2 2xy 2xz 2yz 2x 2y 2z] = 1.
+  return p;
+}
+
+// An ellipsoid |W (x - centre)| = field in normalised coordinates, W symmetric.
+struct Ellipsoid {
+  Matrix3d w;
+  Vector3d centre;
+};
+
+// Algebraic least squares: p^T [x^2 y^2 z^2 2xy 2xz 2yz 2x 2y 2z] = 1, then W = field sqrt(A).
+Expected<Ellipsoid> algebraic_fit(const Eigen::MatrixXd& x, double field) {
+  const Eigen::Index n = x.rows();
   Eigen::MatrixXd d(n, 9);
   for (Eigen::Index k = 0; k < n; ++k) {
     const double a = x(k, 0), b = x(k, 1), c = x(k, 2);
@@ -258,71 +274,97 @@ Expected<AffineModel> fit_mag_ellipsoid(const std::vector<Vector3>& mag_codes,
         "ellipsoid fit: the solution is not an ellipsoid (too few orientations or a "
         "disturbed sweep)"};
   }
-  const double field = cfg.field_gauss;
   // W' = field * sqrt(A), symmetric; in normalised coordinates.
-  Matrix3d w = field * es.eigenvectors() * es.eigenvalues().cwiseSqrt().asDiagonal() *
-               es.eigenvectors().transpose();
-  Vector3d centre = o;
+  const Matrix3d w = field * es.eigenvectors() * es.eigenvalues().cwiseSqrt().asDiagonal() *
+                     es.eigenvectors().transpose();
+  return Ellipsoid{w, o};
+}
 
-  // Gauss-Newton on r_k = |W (x_k - o)| - field, parameters o (3) and symmetric W (6).
-  auto residuals = [&](const Matrix3d& wm, const Vector3d& om, Eigen::VectorXd* r,
-                       Eigen::MatrixXd* jac) {
-    for (Eigen::Index k = 0; k < n; ++k) {
-      const Vector3d dx = x.row(k).transpose() - om;
-      const Vector3d y = wm * dx;
-      const double ny = std::max(y.norm(), 1e-12);
-      (*r)[k] = ny - field;
-      if (jac != nullptr) {
-        const Eigen::RowVector3d g = y.transpose() / ny;
-        jac->block<1, 3>(k, 0) = -g * wm;
-        int col = 3;
-        for (int a = 0; a < 3; ++a) {
-          for (int b = a; b < 3; ++b) {
-            double v = y[a] * dx[b];
-            if (a != b) v += y[b] * dx[a];
-            (*jac)(k, col++) = v / ny;
-          }
-        }
+// Residuals r_k = |W (x_k - o)| - field and, when `jac` is given, their Jacobian with respect
+// to o (3 columns) and the upper triangle of the symmetric W (6 columns).
+void geometric_residuals(const Eigen::MatrixXd& x, double field, const Ellipsoid& e,
+                         Eigen::VectorXd* r, Eigen::MatrixXd* jac) {
+  for (Eigen::Index k = 0; k < x.rows(); ++k) {
+    const Vector3d dx = x.row(k).transpose() - e.centre;
+    const Vector3d y = e.w * dx;
+    const double ny = std::max(y.norm(), 1e-12);
+    (*r)[k] = ny - field;
+    if (jac == nullptr) continue;
+    const Eigen::RowVector3d g = y.transpose() / ny;
+    jac->block<1, 3>(k, 0) = -g * e.w;
+    int col = 3;
+    for (int a = 0; a < 3; ++a) {
+      for (int b = a; b < 3; ++b) {
+        double v = y[a] * dx[b];
+        if (a != b) v += y[b] * dx[a];
+        (*jac)(k, col++) = v / ny;
       }
     }
-  };
+  }
+}
+
+// `e` moved by lambda * step (step: 3 centre components, then W's upper triangle).
+Ellipsoid stepped(const Ellipsoid& e, const Eigen::VectorXd& step, double lambda) {
+  Ellipsoid c{e.w, e.centre + lambda * step.head<3>()};
+  int col = 3;
+  for (int a = 0; a < 3; ++a) {
+    for (int b = a; b < 3; ++b) {
+      c.w(a, b) += lambda * step[col];
+      if (a != b) c.w(b, a) += lambda * step[col];
+      ++col;
+    }
+  }
+  return c;
+}
+
+// Gauss-Newton on the geometric residual with step halving; returns the final cost (sum r^2).
+double refine(const Eigen::MatrixXd& x, double field, int iterations, Ellipsoid& e) {
+  const Eigen::Index n = x.rows();
   Eigen::VectorXd r(n);
   Eigen::MatrixXd jac(n, 9);
-  residuals(w, centre, &r, nullptr);
+  geometric_residuals(x, field, e, &r, nullptr);
   double cost = r.squaredNorm();
-  for (int it = 0; it < cfg.gauss_newton_iterations; ++it) {
-    residuals(w, centre, &r, &jac);
+  for (int it = 0; it < iterations; ++it) {
+    geometric_residuals(x, field, e, &r, &jac);
     const Eigen::VectorXd step = jac.colPivHouseholderQr().solve(-r);
     if (!step.allFinite()) break;
     double lambda = 1.0;
     bool improved = false;
     for (int half = 0; half < 10 && !improved; ++half, lambda *= 0.5) {
-      Vector3d oc = centre + lambda * step.head<3>();
-      Matrix3d wc = w;
-      int col = 3;
-      for (int a = 0; a < 3; ++a) {
-        for (int b = a; b < 3; ++b) {
-          wc(a, b) += lambda * step[col];
-          if (a != b) wc(b, a) += lambda * step[col];
-          ++col;
-        }
-      }
+      const Ellipsoid c = stepped(e, step, lambda);
       Eigen::VectorXd rc(n);
-      residuals(wc, oc, &rc, nullptr);
+      geometric_residuals(x, field, c, &rc, nullptr);
       if (rc.squaredNorm() < cost) {
         improved = true;
         const double rel = (cost - rc.squaredNorm()) / std::max(cost, 1e-300);
         cost = rc.squaredNorm();
-        centre = oc;
-        w = wc;
-        if (rel < 1e-12) it = cfg.gauss_newton_iterations;
+        e = c;
+        if (rel < 1e-12) it = iterations;
       }
     }
     if (!improved) break;
   }
+  return cost;
+}
+
+}  // namespace
+
+Expected<AffineModel> fit_mag_ellipsoid(const std::vector<Vector3>& mag_codes,
+                                        const EllipsoidFitConfig& cfg) {
+  const std::size_t count = mag_codes.size();
+  const std::size_t need = std::max<std::size_t>(cfg.min_points, 9);
+  if (count < need) {
+    return Error{"ellipsoid fit: " + std::to_string(count) + " points, need at least " +
+                 std::to_string(need) + " from a sweep through many orientations"};
+  }
+  const NormalisedPoints p = normalise(mag_codes);
+  if (!(p.sigma > 0.5)) return Error{"ellipsoid fit: the magnetometer codes do not change"};
+  auto e = algebraic_fit(p.x, cfg.field_gauss);
+  if (!e) return e.error();
+  const double cost = refine(p.x, cfg.field_gauss, cfg.gauss_newton_iterations, *e);
   // Back to codes: v = W' (x' - o') with x' = (c - mu) / sigma.
-  const Matrix3d wc = w / sigma;
-  const Vector3d oc = mu + sigma * centre;
+  const Matrix3d wc = e->w / p.sigma;
+  const Vector3d oc = p.mu + p.sigma * e->centre;
   Eigen::SelfAdjointEigenSolver<Matrix3d> check(wc);
   if (!(check.eigenvalues().minCoeff() > 0)) {
     return Error{"ellipsoid fit: the refined solution is not an ellipsoid"};

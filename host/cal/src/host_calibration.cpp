@@ -5,10 +5,13 @@
 
 namespace ahrs::cal {
 
+using host::Error;
+using host::Expected;
+
 Expected<HostCalibration> HostCalibration::from_file(const CalibrationFile& file,
                                                      std::string_view source_name) {
   auto in = to_input(file, source_name);
-  if (!in) return Error{in.error()};
+  if (!in) return in.error();
   auto fixed = compute_calibration(*in);
   if (!fixed) {
     return Error{std::string(source_name) +
@@ -24,7 +27,7 @@ Expected<HostCalibration> HostCalibration::from_file(const CalibrationFile& file
 
 Expected<HostCalibration> HostCalibration::load(const std::filesystem::path& path) {
   auto f = load_calibration_file(path);
-  if (!f) return Error{f.error()};
+  if (!f) return f.error();
   return from_file(*f, path.string());
 }
 

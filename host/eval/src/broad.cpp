@@ -63,7 +63,13 @@ Status load_broad_trial(const std::string& path, BroadTrial& out, std::string& e
     }
   }
   out.name = name;
-  return read_imu_csv(path, out.data, error, {"qw", "qx", "qy", "qz", "valid"});
+  auto data = read_imu_csv(path, {"qw", "qx", "qy", "qz", "valid"});
+  if (!data) {
+    error = data.message();
+    return data.status();
+  }
+  out.data = std::move(*data);
+  return Status::Ok();
 }
 
 Status score_trial(const BroadTrial& trial, std::string_view filter_name,

@@ -130,15 +130,8 @@ struct ImuCsvReader::Stream {
 ImuCsvReader::ImuCsvReader() = default;
 ImuCsvReader::~ImuCsvReader() = default;
 
-Status ImuCsvReader::fail(std::size_t line, const std::string& what) {
-  error_ = path_;
-  if (line > 0) {
-    error_ += ':';
-    error_ += std::to_string(line);
-  }
-  error_ += ": ";
-  error_ += what;
-  return StatusCode::kInvalidArgument;
+host::Error ImuCsvReader::fail(std::size_t line, const std::string& what) const {
+  return host::Error::at(StatusCode::kInvalidArgument, path_, line, "", what);
 }
 
 bool ImuCsvReader::read_line() {
@@ -164,9 +157,9 @@ bool ImuCsvReader::read_line() {
   }
 }
 
-Status ImuCsvReader::open(const std::string& path, const std::vector<std::string>& extra_columns) {
+host::Expected<void> ImuCsvReader::open(const std::string& path,
+                                        const std::vector<std::string>& extra_columns) {
   path_ = path;
-  error_.clear();
   stats_ = {};
   line_no_ = 0;
   have_last_t_ = false;
@@ -181,7 +174,7 @@ Status ImuCsvReader::open(const std::string& path, const std::vector<std::string
   return read_header(extra_columns);
 }
 
-Status ImuCsvReader::read_header(const std::vector<std::string>& extra_columns) {
+host::Expected<void> ImuCsvReader::read_header(const std::vector<std::string>& extra_columns) {
   // The header is the first non-blank line.
   do {
     if (!read_line()) {
@@ -256,13 +249,12 @@ Status ImuCsvReader::read_header(const std::vector<std::string>& extra_columns) 
   }
   has_mag_columns_ = mag_present == 3;
   extra_count_ = extra_columns.size();
-  return Status::Ok();
+  return {};
 }
 
-Result<bool> ImuCsvReader::next(ImuCsvRow& row) {
+host::Expected<bool> ImuCsvReader::next(ImuCsvRow& row) {
   if (!stream_ || stream_->file == nullptr) {
-    error_ = path_ + ": not open";
-    return StatusCode::kFailedPrecondition;
+    return host::Error{StatusCode::kFailedPrecondition, path_ + ": not open"};
   }
   // Skip blank lines.
   do {
@@ -324,28 +316,21 @@ Result<bool> ImuCsvReader::next(ImuCsvRow& row) {
   return true;
 }
 
-Status read_imu_csv(const std::string& path, ImuCsvFile& out, std::string& error,
-                    const std::vector<std::string>& extra_columns) {
+host::Expected<ImuCsvFile> read_imu_csv(const std::string& path,
+                                        const std::vector<std::string>& extra_columns) {
   ImuCsvReader reader;
-  out = {};
-  if (Status s = reader.open(path, extra_columns); !s.ok()) {
-    error = reader.error();
-    return s;
-  }
+  if (auto s = reader.open(path, extra_columns); !s) return s.error();
+  ImuCsvFile out;
   out.has_mag = reader.file_has_mag();
   ImuCsvRow row;
   while (true) {
-    Result<bool> got = reader.next(row);
-    if (!got) {
-      error = reader.error();
-      return got.status();
-    }
+    host::Expected<bool> got = reader.next(row);
+    if (!got) return got.error();
     if (!*got) break;
     out.rows.push_back(row);
   }
   out.stats = reader.stats();
-  error.clear();
-  return Status::Ok();
+  return out;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -382,10 +367,9 @@ struct ImuCsvWriter::Stream {
 ImuCsvWriter::ImuCsvWriter() = default;
 ImuCsvWriter::~ImuCsvWriter() { (void)close(); }
 
-Status ImuCsvWriter::open(const std::string& path, bool with_mag) {
+host::Expected<void> ImuCsvWriter::open(const std::string& path, bool with_mag) {
   path_ = path;
   with_mag_ = with_mag;
-  error_.clear();
   stream_ = std::make_unique<Stream>();
   const bool gz = path.size() >= 3 && path.compare(path.size() - 3, 3, ".gz") == 0;
   if (gz) {
@@ -394,9 +378,8 @@ Status ImuCsvWriter::open(const std::string& path, bool with_mag) {
     stream_->plain = std::fopen(path.c_str(), "wb");
   }
   if (stream_->gz == nullptr && stream_->plain == nullptr) {
-    error_ = path + ": cannot create: " + std::strerror(errno);
     stream_.reset();
-    return StatusCode::kUnavailable;
+    return host::Error{StatusCode::kUnavailable, path + ": cannot create: " + std::strerror(errno)};
   }
   stream_->line = with_mag ? "t,ax,ay,az,gx,gy,gz,mx,my,mz\n" : "t,ax,ay,az,gx,gy,gz\n";
   const std::string header = stream_->line;
@@ -405,18 +388,12 @@ Status ImuCsvWriter::open(const std::string& path, bool with_mag) {
       gz ? gzwrite(stream_->gz, header.data(), static_cast<unsigned>(header.size())) ==
                static_cast<int>(header.size())
          : std::fwrite(header.data(), 1, header.size(), stream_->plain) == header.size();
-  if (!ok) {
-    error_ = path + ": write failed";
-    return StatusCode::kUnavailable;
-  }
-  return Status::Ok();
+  if (!ok) return host::Error{StatusCode::kUnavailable, path + ": write failed"};
+  return {};
 }
 
-Status ImuCsvWriter::write(const ImuCsvRow& row) {
-  if (!stream_) {
-    error_ = path_ + ": not open";
-    return StatusCode::kFailedPrecondition;
-  }
+host::Expected<void> ImuCsvWriter::write(const ImuCsvRow& row) {
+  if (!stream_) return host::Error{StatusCode::kFailedPrecondition, path_ + ": not open"};
   std::string& l = stream_->line;
   l.clear();
   append_number(l, row.t_s);
@@ -439,15 +416,12 @@ Status ImuCsvWriter::write(const ImuCsvRow& row) {
                       ? gzwrite(stream_->gz, l.data(), static_cast<unsigned>(l.size())) ==
                             static_cast<int>(l.size())
                       : std::fwrite(l.data(), 1, l.size(), stream_->plain) == l.size();
-  if (!ok) {
-    error_ = path_ + ": write failed";
-    return StatusCode::kUnavailable;
-  }
-  return Status::Ok();
+  if (!ok) return host::Error{StatusCode::kUnavailable, path_ + ": write failed"};
+  return {};
 }
 
-Status ImuCsvWriter::close() {
-  if (!stream_) return Status::Ok();
+host::Expected<void> ImuCsvWriter::close() {
+  if (!stream_) return {};
   bool ok = true;
   if (stream_->gz != nullptr) {
     ok = gzclose(stream_->gz) == Z_OK;
@@ -458,11 +432,8 @@ Status ImuCsvWriter::close() {
     stream_->plain = nullptr;
   }
   stream_.reset();
-  if (!ok) {
-    error_ = path_ + ": close failed";
-    return StatusCode::kUnavailable;
-  }
-  return Status::Ok();
+  if (!ok) return host::Error{StatusCode::kUnavailable, path_ + ": close failed"};
+  return {};
 }
 
 }  // namespace ahrs::eval

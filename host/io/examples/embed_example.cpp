@@ -12,6 +12,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -31,7 +32,7 @@ int main(int argc, char** argv) {
   }
   auto cal = ahrs::cal::HostCalibration::load(argv[1]);
   if (!cal) {
-    std::fprintf(stderr, "%s\n", cal.error().c_str());
+    std::fprintf(stderr, "%s\n", cal.message().c_str());
     return 1;
   }
   ahrs::io::SessionConfig cfg;
@@ -52,12 +53,12 @@ int main(int argc, char** argv) {
   cfg.pipeline.filter = "mekf";
   cfg.status_interval_s = 0;  // this program prints its own
 
-  std::string error;
-  auto session = ahrs::io::Session::open(cfg, error);
-  if (!session) {
-    std::fprintf(stderr, "ahrs_embed_example: %s\n", error.c_str());
+  auto opened = ahrs::io::Session::open(cfg);
+  if (!opened) {
+    std::fprintf(stderr, "ahrs_embed_example: %s\n", opened.message().c_str());
     return 1;
   }
+  std::unique_ptr<ahrs::io::Session> session = std::move(*opened);
 
   std::mutex mu;
   ahrs::io::AttitudeRecord latest;
@@ -73,8 +74,7 @@ int main(int argc, char** argv) {
   std::atomic<bool> ended{false};
   std::thread ahrs_thread([&] {
     while (g_stop == 0) {
-      const ahrs::Status s = session->step(50);
-      if (!s.ok()) break;  // end of a log, or a fatal input error
+      if (!session->step(50)) break;  // end of a log, or a fatal input error
     }
     ended = true;
   });

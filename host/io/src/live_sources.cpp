@@ -90,23 +90,22 @@ class SerialSource final : public ReconnectingSource {
  public:
   SerialSource(std::string path, std::uint32_t baud) : path_(std::move(path)), baud_(baud) {}
 
-  Status start(bool wait, std::string& error) {
+  host::Expected<void> start(bool wait) {
     const Status s = port_.open(path_, {.baud = baud_});
-    if (s.ok()) return s;
+    if (s.ok()) return {};
     if (!wait || s.code() == StatusCode::kInvalidArgument) {
-      error = port_.error_text();
-      return s;
+      return host::Error{s.code(), port_.error_text()};
     }
     mark_down(realtime_now_us(), port_.error_text(), /*count=*/false);
-    return Status::Ok();
+    return {};
   }
 
-  Status poll(ChunkHandler& handler, std::uint32_t timeout_ms) override {
+  host::Expected<void> poll(ChunkHandler& handler, std::uint32_t timeout_ms) override {
     if (!port_.is_open()) {
-      if (retry_not_due(timeout_ms)) return Status::Ok();
+      if (retry_not_due(timeout_ms)) return {};
       if (!port_.reopen().ok()) {
         retry_failed(port_.error_text());
-        return Status::Ok();
+        return {};
       }
       const std::int64_t t = realtime_now_us();
       const double gap_s = mark_up(t);
@@ -116,16 +115,16 @@ class SerialSource final : public ReconnectingSource {
     if (r.ok()) {
       handler.on_bytes(realtime_now_us(),
                        std::span<const char>(reinterpret_cast<const char*>(buf_.data()), *r));
-      return Status::Ok();
+      return {};
     }
-    if (r.status().code() == StatusCode::kDeadlineExceeded) return Status::Ok();
+    if (r.status().code() == StatusCode::kDeadlineExceeded) return {};
     // Any other error: the device is gone (or unusable): close, report, retry with back-off.
     const std::string why = port_.error_text();
     port_.close();
     const std::int64_t t = realtime_now_us();
     mark_down(t, why, /*count=*/true);
     handler.on_link(false, t, why + "; retrying");
-    return Status::Ok();
+    return {};
   }
 
   [[nodiscard]] SourceKind kind() const override { return SourceKind::kSerial; }
@@ -152,24 +151,23 @@ class CanSource final : public ReconnectingSource {
     options_.error_frames = true;
   }
 
-  Status start(bool wait, std::string& error) {
+  host::Expected<void> start(bool wait) {
     const Status s = can_.open(interface_, options_);
-    if (s.ok()) return s;
+    if (s.ok()) return {};
     if (!wait || s.code() == StatusCode::kUnavailable) {  // kUnavailable: no SocketCAN at all
-      error = can_.error_text();
-      return s;
+      return host::Error{s.code(), can_.error_text()};
     }
     mark_down(realtime_now_us(), can_.error_text(), false);
     reopen_ = true;
-    return Status::Ok();
+    return {};
   }
 
-  Status poll(ChunkHandler& handler, std::uint32_t timeout_ms) override {
+  host::Expected<void> poll(ChunkHandler& handler, std::uint32_t timeout_ms) override {
     if (reopen_) {
-      if (retry_not_due(timeout_ms)) return Status::Ok();
+      if (retry_not_due(timeout_ms)) return {};
       if (!can_.open(interface_, options_).ok()) {
         retry_failed(can_.error_text());
-        return Status::Ok();
+        return {};
       }
       reopen_ = false;
       drops_base_ += last_drops_;  // a new socket counts its drops from zero
@@ -191,7 +189,7 @@ class CanSource final : public ReconnectingSource {
           can_.close();
           reopen_ = true;
         } else if (rx.status().code() != StatusCode::kUnavailable) {
-          return rx.status();
+          return host::Error{rx.status().code(), can_.error_text()};
         }
         break;
       }
@@ -205,7 +203,7 @@ class CanSource final : public ReconnectingSource {
       link_.can_bad_size = can_.counters().bad_size;
       handler.on_can(t_us, rx->frame, rx->error_frame, interface_);
     }
-    return Status::Ok();
+    return {};
   }
 
   [[nodiscard]] SourceKind kind() const override { return SourceKind::kCan; }
@@ -245,27 +243,28 @@ std::string_view to_string(SourceKind k) {
   return "unknown";
 }
 
-std::unique_ptr<FrameSource> open_serial_source(const std::string& path, std::uint32_t baud,
-                                                bool wait, std::string& error) {
+host::Error end_of_input() { return host::Error{StatusCode::kOutOfRange, "end of input"}; }
+
+host::Expected<std::unique_ptr<FrameSource>> open_serial_source(const std::string& path,
+                                                                std::uint32_t baud, bool wait) {
   if (!hal::posix::is_supported_baud(baud)) {
-    error =
-        "unsupported baud rate " + std::to_string(baud) + " (use 115200, 230400, 460800 or 921600)";
-    return nullptr;
+    return host::Error{"unsupported baud rate " + std::to_string(baud) +
+                       " (use 115200, 230400, 460800 or 921600)"};
   }
   auto s = std::make_unique<SerialSource>(path, baud);
-  if (!s->start(wait, error).ok()) return nullptr;
-  return s;
+  if (auto started = s->start(wait); !started) return started.error();
+  return std::unique_ptr<FrameSource>(std::move(s));
 }
 
-std::unique_ptr<FrameSource> open_can_source(const std::string& interface, std::uint16_t base_id,
-                                             bool wait, std::string& error) {
+host::Expected<std::unique_ptr<FrameSource>> open_can_source(const std::string& interface,
+                                                             std::uint16_t base_id, bool wait) {
   if (!ahrs::CanLayout{base_id}.validate().ok()) {
-    error = "CAN base ID out of range (base + 5 must be <= 0x7FF)";
-    return nullptr;
+    return host::Error{StatusCode::kOutOfRange,
+                       "CAN base ID out of range (base + 5 must be <= 0x7FF)"};
   }
   auto s = std::make_unique<CanSource>(interface, base_id);
-  if (!s->start(wait, error).ok()) return nullptr;
-  return s;
+  if (auto started = s->start(wait); !started) return started.error();
+  return std::unique_ptr<FrameSource>(std::move(s));
 }
 
 }  // namespace ahrs::io

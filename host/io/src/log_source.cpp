@@ -32,29 +32,21 @@ class LogSource final : public FrameSource {
     if (gz_ != nullptr) gzclose(gz_);
   }
 
-  bool open(const std::string& path, const LogOptions& options, std::string& error) {
+  host::Expected<void> open(const std::string& path, const LogOptions& options) {
     path_ = path;
     options_ = options;
     struct stat st {};
     if (::stat(path.c_str(), &st) != 0) {
-      error = path + ": cannot open: " + std::strerror(errno);
-      return false;
+      return host::Error{StatusCode::kNotFound, path + ": cannot open: " + std::strerror(errno)};
     }
-    if (S_ISDIR(st.st_mode)) {
-      error = path + ": is a directory";
-      return false;
-    }
+    if (S_ISDIR(st.st_mode)) return host::Error{path + ": is a directory"};
     file_size_ = static_cast<double>(st.st_size);
     gz_ = gzopen(path.c_str(), "rb");
     if (gz_ == nullptr) {
-      error = path + ": cannot open: " + std::strerror(errno);
-      return false;
+      return host::Error{StatusCode::kNotFound, path + ": cannot open: " + std::strerror(errno)};
     }
     gzbuffer(gz_, 256 * 1024);
-    if (!fill()) {
-      error = path + ": read error";
-      return false;
-    }
+    if (!fill()) return read_error();
     // Detect the format from the first line.
     const std::string_view head(buf_.data() + pos_, end_ - pos_);
     const std::string_view first = head.substr(0, head.find('\n'));
@@ -67,28 +59,25 @@ class LogSource final : public FrameSource {
                   ? SourceKind::kCandumpLog
                   : SourceKind::kPlainBytes;
     }
-    return true;
+    return {};
   }
 
-  Status poll(ChunkHandler& handler, std::uint32_t timeout_ms) override {
-    if (eof_ && pos_ >= end_) return StatusCode::kOutOfRange;
+  host::Expected<void> poll(ChunkHandler& handler, std::uint32_t timeout_ms) override {
+    if (eof_ && pos_ >= end_) return end_of_input();
     const std::int64_t budget_end =
         hal::posix::monotonic_now_us() + static_cast<std::int64_t>(timeout_ms) * 1000;
     if (kind_ == SourceKind::kPlainBytes) {
       // Plain bytes have no times: deliver blocks, time 0 (no arrival-time information).
       if (pos_ >= end_ && !fill()) return read_error();
-      if (pos_ >= end_) return StatusCode::kOutOfRange;
+      if (pos_ >= end_) return end_of_input();
       handler.on_bytes(0, std::span<const char>(buf_.data() + pos_, end_ - pos_));
       consumed_ += end_ - pos_;
       pos_ = end_;
-      return Status::Ok();
+      return {};
     }
     for (int lines = 0; lines < 8192; ++lines) {
       std::string_view line;
-      if (!next_line(line)) {
-        if (error_.empty()) return StatusCode::kOutOfRange;
-        return StatusCode::kDataLoss;
-      }
+      if (!next_line(line)) return read_failed_ ? read_error() : end_of_input();
       ++line_no_;
       if (line.empty() || line.front() == '#') {
         if (kind_ == SourceKind::kRawLog && line.substr(0, kLinkDownTag.size()) == kLinkDownTag) {
@@ -140,7 +129,7 @@ class LogSource final : public FrameSource {
           if (target > budget_end) {  // not yet: keep the line for the next poll
             --line_no_;
             sleep_us(budget_end - now);
-            return Status::Ok();
+            return {};
           }
           sleep_us(target - now);
         }
@@ -156,7 +145,7 @@ class LogSource final : public FrameSource {
       }
       if (options_.realtime && hal::posix::monotonic_now_us() >= budget_end) break;
     }
-    return Status::Ok();
+    return {};
   }
 
   [[nodiscard]] SourceKind kind() const override { return kind_; }
@@ -170,9 +159,8 @@ class LogSource final : public FrameSource {
   }
 
  private:
-  Status read_error() {
-    error_ = path_ + ": read error";
-    return StatusCode::kDataLoss;
+  [[nodiscard]] host::Error read_error() const {
+    return host::Error{StatusCode::kDataLoss, path_ + ": read error"};
   }
 
   // Appends the next block to the buffer. false on a read error.
@@ -191,7 +179,7 @@ class LogSource final : public FrameSource {
     return true;
   }
 
-  // The next line (without "\n"); false at the end (error_ set on a read error).
+  // The next line (without "\n"); false at the end (read_failed_ set on a read error).
   bool next_line(std::string_view& line) {
     for (;;) {
       const char* start = buf_.data() + pos_;
@@ -213,7 +201,7 @@ class LogSource final : public FrameSource {
         pos_ = end_;
       }
       if (!fill()) {
-        error_ = path_ + ": read error";
+        read_failed_ = true;
         return false;
       }
     }
@@ -237,6 +225,7 @@ class LogSource final : public FrameSource {
   std::uint64_t consumed_ = 0;
   std::uint64_t line_no_ = 0;
   bool eof_ = false;
+  bool read_failed_ = false;
   RawLogLine raw_;
   CandumpRecord can_;
   bool paced_ = false;
@@ -246,11 +235,11 @@ class LogSource final : public FrameSource {
 
 }  // namespace
 
-std::unique_ptr<FrameSource> open_log_source(const std::string& path, const LogOptions& options,
-                                             std::string& error) {
+host::Expected<std::unique_ptr<FrameSource>> open_log_source(const std::string& path,
+                                                             const LogOptions& options) {
   auto s = std::make_unique<LogSource>();
-  if (!s->open(path, options, error)) return nullptr;
-  return s;
+  if (auto opened = s->open(path, options); !opened) return opened.error();
+  return std::unique_ptr<FrameSource>(std::move(s));
 }
 
 }  // namespace ahrs::io

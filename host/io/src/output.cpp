@@ -129,52 +129,55 @@ void encode_udp_datagram(const AttitudeRecord& r, std::uint32_t sequence,
   put_le(p + 108, sequence, 4);
 }
 
+void BinaryFormat::append(const AttitudeRecord& r, std::uint32_t sequence, std::string& out) {
+  std::array<unsigned char, kUdpDatagramBytes> d{};
+  encode_udp_datagram(r, sequence, d);
+  out.append(reinterpret_cast<const char*>(d.data()), d.size());
+}
+
 // ---------------------------------------------------------------------------------------------
 
 RecordWriter::~RecordWriter() { close(); }
 
-Status RecordWriter::open(const std::string& path, OutputFormat format, bool line_buffered) {
+host::Expected<void> RecordWriter::open(const std::string& path, OutputFormat format,
+                                        bool line_buffered) {
   close();
   path_ = path;
   format_ = format;
   line_buffered_ = line_buffered;
+  sequence_ = 0;
   if (path == "-") {
     f_ = stdout;
     owned_ = false;
   } else {
     f_ = std::fopen(path.c_str(), "wb");
     if (f_ == nullptr) {
-      error_ = path + ": cannot create: " + std::strerror(errno);
-      return StatusCode::kUnavailable;
+      return host::Error{StatusCode::kUnavailable,
+                         path + ": cannot create: " + std::strerror(errno)};
     }
     owned_ = true;
   }
-  if (format_ == OutputFormat::kCsv) {
-    const auto h = csv_header();
+  const std::string_view h = std::visit([](auto f) { return f.header(); }, format_);
+  if (!h.empty()) {
     if (std::fwrite(h.data(), 1, h.size(), f_) != h.size()) {
-      error_ = path_ + ": write failed: " + std::strerror(errno);
-      return StatusCode::kDataLoss;
+      return host::Error{StatusCode::kDataLoss, path_ + ": write failed: " + std::strerror(errno)};
     }
     if (line_buffered_) std::fflush(f_);
   }
-  return Status::Ok();
+  return {};
 }
 
-Status RecordWriter::write(const AttitudeRecord& r) {
-  if (f_ == nullptr) return StatusCode::kFailedPrecondition;
+host::Expected<void> RecordWriter::write(const AttitudeRecord& r) {
+  if (f_ == nullptr) return host::Error{StatusCode::kFailedPrecondition, path_ + ": not open"};
   line_.clear();
-  if (format_ == OutputFormat::kCsv) {
-    append_csv(r, line_);
-  } else {
-    append_jsonl(r, line_);
-  }
+  std::visit([&](auto f) { f.append(r, sequence_, line_); }, format_);
+  ++sequence_;
   if (std::fwrite(line_.data(), 1, line_.size(), f_) != line_.size() ||
       (line_buffered_ && std::fflush(f_) != 0)) {
-    error_ =
-        (path_ == "-" ? std::string("stdout") : path_) + ": write failed: " + std::strerror(errno);
-    return StatusCode::kDataLoss;
+    return host::Error{StatusCode::kDataLoss, (path_ == "-" ? std::string("stdout") : path_) +
+                                                  ": write failed: " + std::strerror(errno)};
   }
-  return Status::Ok();
+  return {};
 }
 
 void RecordWriter::close() {
@@ -187,7 +190,7 @@ void RecordWriter::close() {
 
 // ---------------------------------------------------------------------------------------------
 
-bool parse_udp_target(std::string_view text, sockaddr_in& out, std::string& error) {
+host::Expected<sockaddr_in> parse_udp_target(std::string_view text) {
   std::string host = "127.0.0.1";
   std::string_view port_text = text;
   if (const std::size_t colon = text.rfind(':'); colon != std::string_view::npos) {
@@ -198,8 +201,8 @@ bool parse_udp_target(std::string_view text, sockaddr_in& out, std::string& erro
   auto r = std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
   if (port_text.empty() || r.ec != std::errc{} || r.ptr != port_text.data() + port_text.size() ||
       port == 0 || port > 65535) {
-    error = "bad UDP target '" + std::string(text) + "' (expected HOST:PORT, PORT 1..65535)";
-    return false;
+    return host::Error{"bad UDP target '" + std::string(text) +
+                       "' (expected HOST:PORT, PORT 1..65535)"};
   }
   addrinfo hints{};
   hints.ai_family = AF_INET;
@@ -207,52 +210,43 @@ bool parse_udp_target(std::string_view text, sockaddr_in& out, std::string& erro
   addrinfo* res = nullptr;
   const int rc = ::getaddrinfo(host.c_str(), nullptr, &hints, &res);
   if (rc != 0 || res == nullptr) {
-    error = "cannot resolve UDP host '" + host + "': " + ::gai_strerror(rc);
-    return false;
+    return host::Error{StatusCode::kNotFound,
+                       "cannot resolve UDP host '" + host + "': " + ::gai_strerror(rc)};
   }
+  sockaddr_in out{};
   std::memcpy(&out, res->ai_addr, sizeof out);
   ::freeaddrinfo(res);
   out.sin_port = htons(static_cast<std::uint16_t>(port));
-  return true;
+  return out;
 }
 
 UdpSender::~UdpSender() { close(); }
 
-Status UdpSender::open(std::string_view target, UdpFormat format) {
+host::Expected<void> UdpSender::open(std::string_view target, UdpFormat format) {
   close();
   format_ = format;
-  if (!parse_udp_target(target, addr_, error_)) return StatusCode::kInvalidArgument;
+  auto addr = parse_udp_target(target);
+  if (!addr) return addr.error();
+  addr_ = *addr;
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd_ < 0) {
-    error_ = std::string("cannot create a UDP socket: ") + std::strerror(errno);
-    return StatusCode::kUnavailable;
+    return host::Error{StatusCode::kUnavailable,
+                       std::string("cannot create a UDP socket: ") + std::strerror(errno)};
   }
-  return Status::Ok();
+  return {};
 }
 
 void UdpSender::send(const AttitudeRecord& r) {
   if (fd_ < 0) return;
-  ssize_t n = 0;
-  std::size_t want = 0;
-  if (format_ == UdpFormat::kBinary) {
-    std::array<unsigned char, kUdpDatagramBytes> d{};
-    encode_udp_datagram(r, seq_, d);
-    want = d.size();
-    n = ::sendto(fd_, d.data(), d.size(), 0, reinterpret_cast<const sockaddr*>(&addr_),
-                 sizeof addr_);
-  } else {
-    line_.clear();
-    append_jsonl(r, line_);
-    want = line_.size();
-    n = ::sendto(fd_, line_.data(), line_.size(), 0, reinterpret_cast<const sockaddr*>(&addr_),
-                 sizeof addr_);
-  }
+  line_.clear();
+  std::visit([&](auto f) { f.append(r, seq_, line_); }, format_);
+  const ssize_t n = ::sendto(fd_, line_.data(), line_.size(), 0,
+                             reinterpret_cast<const sockaddr*>(&addr_), sizeof addr_);
   ++seq_;
-  if (n == static_cast<ssize_t>(want)) {
+  if (n == static_cast<ssize_t>(line_.size())) {
     ++sent_;
   } else {
-    ++errors_;
-    error_ = std::string("UDP send failed: ") + (n < 0 ? std::strerror(errno) : "short write");
+    ++errors_;  // no listener (ECONNREFUSED), a full buffer: counted, never fatal
   }
 }
 

@@ -130,30 +130,43 @@ bool parse_raw_log_line(std::string_view line, RawLogLine& out) {
 
 RawLogWriter::~RawLogWriter() { close(); }
 
-Status RawLogWriter::open(const std::string& path, std::string_view source_note) {
+namespace {
+
+host::Error write_failed(const std::string& path) {
+  return host::Error{StatusCode::kDataLoss, path + ": write failed: " + std::strerror(errno)};
+}
+
+host::Error not_open(const std::string& path) {
+  return host::Error{StatusCode::kFailedPrecondition, path + ": not open"};
+}
+
+}  // namespace
+
+host::Expected<void> RawLogWriter::open(const std::string& path, std::string_view source_note) {
   close();
   path_ = path;
   f_ = std::fopen(path.c_str(), "wb");
   if (f_ == nullptr) {
-    error_ = path + ": cannot create: " + std::strerror(errno);
-    return StatusCode::kUnavailable;
+    return host::Error{StatusCode::kUnavailable, path + ": cannot create: " + std::strerror(errno)};
   }
-  std::string header(kRawLogMagic);
+  line_.assign(kRawLogMagic);
   if (!source_note.empty()) {
-    header.push_back(' ');
-    header.append(source_note);
+    line_.push_back(' ');
+    line_.append(source_note);
   }
-  header.push_back('\n');
-  if (std::fwrite(header.data(), 1, header.size(), f_) != header.size()) {
-    error_ = path + ": write failed: " + std::strerror(errno);
-    return StatusCode::kDataLoss;
-  }
+  line_.push_back('\n');
+  if (auto s = put_line(); !s) return s;
   std::fflush(f_);
-  return Status::Ok();
+  return {};
 }
 
-Status RawLogWriter::write(std::int64_t t_us, std::span<const char> bytes) {
-  if (f_ == nullptr) return StatusCode::kFailedPrecondition;
+host::Expected<void> RawLogWriter::put_line() {
+  if (std::fwrite(line_.data(), 1, line_.size(), f_) != line_.size()) return write_failed(path_);
+  return {};
+}
+
+host::Expected<void> RawLogWriter::write(std::int64_t t_us, std::span<const char> bytes) {
+  if (f_ == nullptr) return not_open(path_);
   while (!bytes.empty()) {
     const std::size_t n = bytes.size() < kMaxChunkBytes ? bytes.size() : kMaxChunkBytes;
     line_.clear();
@@ -161,36 +174,26 @@ Status RawLogWriter::write(std::int64_t t_us, std::span<const char> bytes) {
     line_.push_back(' ');
     escape_bytes(bytes.first(n), line_);
     line_.push_back('\n');
-    if (std::fwrite(line_.data(), 1, line_.size(), f_) != line_.size()) {
-      error_ = path_ + ": write failed: " + std::strerror(errno);
-      return StatusCode::kDataLoss;
-    }
+    if (auto s = put_line(); !s) return s;
     bytes_ += n;
     bytes = bytes.subspan(n);
   }
-  return Status::Ok();
+  return {};
 }
 
-Status RawLogWriter::write_link_down(std::int64_t t_us, std::string_view text) {
-  if (f_ == nullptr) return StatusCode::kFailedPrecondition;
+host::Expected<void> RawLogWriter::write_link_down(std::int64_t t_us, std::string_view text) {
+  if (f_ == nullptr) return not_open(path_);
   line_.assign(kLinkDownTag);
   append_time_us(t_us, line_);
   line_.push_back(' ');
   for (char c : text) line_.push_back(c == '\n' || c == '\r' ? ' ' : c);
   line_.push_back('\n');
-  if (std::fwrite(line_.data(), 1, line_.size(), f_) != line_.size()) {
-    error_ = path_ + ": write failed: " + std::strerror(errno);
-    return StatusCode::kDataLoss;
-  }
-  return Status::Ok();
+  return put_line();
 }
 
-Status RawLogWriter::flush() {
-  if (f_ != nullptr && std::fflush(f_) != 0) {
-    error_ = path_ + ": write failed: " + std::strerror(errno);
-    return StatusCode::kDataLoss;
-  }
-  return Status::Ok();
+host::Expected<void> RawLogWriter::flush() {
+  if (f_ != nullptr && std::fflush(f_) != 0) return write_failed(path_);
+  return {};
 }
 
 void RawLogWriter::close() {

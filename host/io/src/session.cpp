@@ -22,53 +22,48 @@ void add_cause(std::string& out, const char* name, std::uint64_t n) {
 
 }  // namespace
 
-std::unique_ptr<Session> Session::open(const SessionConfig& config, std::string& error) {
-  auto pipeline = Pipeline::create(config.pipeline, error);
-  if (!pipeline) return nullptr;
-  std::unique_ptr<FrameSource> source;
+host::Expected<std::unique_ptr<FrameSource>> Session::open_source(const SessionConfig& config) {
   switch (config.input) {
     case InputKind::kSerial:
-      source = open_serial_source(config.device, config.baud, config.wait_for_device, error);
-      break;
+      return open_serial_source(config.device, config.baud, config.wait_for_device);
     case InputKind::kCan:
-      source = open_can_source(config.device, config.pipeline.can_layout.base_id,
-                               config.wait_for_device, error);
-      break;
+      return open_can_source(config.device, config.pipeline.can_layout.base_id,
+                             config.wait_for_device);
     case InputKind::kLog:
-      source = open_log_source(config.device, config.log, error);
       break;
   }
-  if (!source) return nullptr;
-  std::unique_ptr<Session> s(new Session(config, std::move(*pipeline), std::move(source)));
-  if (!config.out_path.empty()) {
-    if (!s->writer_.open(config.out_path, config.out_format, config.line_buffered).ok()) {
-      error = s->writer_.error_text();
-      return nullptr;
-    }
-    s->outputs_.writer = &s->writer_;
-  }
-  if (!config.udp_target.empty()) {
-    if (!s->udp_.open(config.udp_target, config.udp_format).ok()) {
-      error = s->udp_.error_text();
-      return nullptr;
-    }
-    s->outputs_.udp = &s->udp_;
-  }
-  if (!config.record_path.empty()) {
-    const bool can =
-        s->source_->kind() == SourceKind::kCan || s->source_->kind() == SourceKind::kCandumpLog;
-    if (can) {
-      s->candump_ = std::fopen(config.record_path.c_str(), "wb");
-      if (s->candump_ == nullptr) {
-        error = config.record_path + ": cannot create: " + std::strerror(errno);
-        return nullptr;
-      }
-    } else if (!s->raw_log_.open(config.record_path, "source=" + s->source_->describe()).ok()) {
-      error = s->raw_log_.error_text();
-      return nullptr;
-    }
-  }
+  return open_log_source(config.device, config.log);
+}
+
+host::Expected<std::unique_ptr<Session>> Session::open(const SessionConfig& config) {
+  auto pipeline = Pipeline::create(config.pipeline);
+  if (!pipeline) return pipeline.error();
+  auto source = open_source(config);
+  if (!source) return source.error();
+  std::unique_ptr<Session> s(new Session(config, std::move(*pipeline), std::move(*source)));
+  if (auto opened = s->open_outputs(); !opened) return opened.error();
   return s;
+}
+
+host::Expected<void> Session::open_outputs() {
+  if (!cfg_.out_path.empty()) {
+    if (auto s = writer_.open(cfg_.out_path, cfg_.out_format, cfg_.line_buffered); !s) return s;
+    outputs_.writer = &writer_;
+  }
+  if (!cfg_.udp_target.empty()) {
+    if (auto s = udp_.open(cfg_.udp_target, cfg_.udp_format); !s) return s;
+    outputs_.udp = &udp_;
+  }
+  if (cfg_.record_path.empty()) return {};
+  const bool can =
+      source_->kind() == SourceKind::kCan || source_->kind() == SourceKind::kCandumpLog;
+  if (!can) return raw_log_.open(cfg_.record_path, "source=" + source_->describe());
+  candump_ = std::fopen(cfg_.record_path.c_str(), "wb");
+  if (candump_ == nullptr) {
+    return host::Error{StatusCode::kUnavailable,
+                       cfg_.record_path + ": cannot create: " + std::strerror(errno)};
+  }
+  return {};
 }
 
 Session::Session(const SessionConfig& config, Pipeline pipeline,
@@ -135,25 +130,21 @@ void Session::on_link(bool up, std::int64_t t_us, std::string_view message) {
   log(message);
 }
 
-Status Session::step(std::uint32_t timeout_ms) {
-  const Status s = source_->poll(*this, timeout_ms);
+host::Expected<void> Session::step(std::uint32_t timeout_ms) {
+  auto s = source_->poll(*this, timeout_ms);
   if (candump_ != nullptr && cfg_.input != InputKind::kLog) std::fflush(candump_);
-  if (!s.ok() && s.code() != StatusCode::kOutOfRange) {
-    error_ = source_->error_text().empty() ? std::string("input failed: ") + s.str()
-                                           : source_->error_text();
-  }
   return s;
 }
 
-Status Session::run(const volatile std::sig_atomic_t* stop, bool progress) {
+host::Expected<void> Session::run(const volatile std::sig_atomic_t* stop, bool progress) {
   const std::int64_t interval_us = static_cast<std::int64_t>(cfg_.status_interval_s * 1e6);
   const std::int64_t end_us =
       cfg_.duration_s > 0 ? start_us_ + static_cast<std::int64_t>(cfg_.duration_s * 1e6) : 0;
-  Status result = Status::Ok();
+  host::Expected<void> result;
   while (stop == nullptr || *stop == 0) {
-    const Status s = step(100);
+    auto s = step(100);
     if (s.code() == StatusCode::kOutOfRange) break;
-    if (!s.ok()) {
+    if (!s) {
       result = s;
       break;
     }

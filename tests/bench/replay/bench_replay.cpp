@@ -74,12 +74,12 @@ void replay(benchmark::State& state, const char* filter, bool csv) {
     cfg.status_interval_s = 0;
     cfg.out_path = csv ? "/dev/null" : "";
     cfg.line_buffered = false;
-    std::string error;
-    auto s = ahrs::io::Session::open(cfg, error);
-    if (!s) {
-      state.SkipWithError(error.c_str());
+    auto opened = ahrs::io::Session::open(cfg);
+    if (!opened) {
+      state.SkipWithError(opened.message().c_str());
       return;
     }
+    auto& s = *opened;
     while (s->step(100).ok()) {
     }
     s->finish();

@@ -189,7 +189,8 @@ TEST_F(CalCli, ErrorsAreClear) {
   }
   r = run_ahrs("calibrate show --cal " + path("badkey.toml"));
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.output.find("badkey.toml: accel.max[2]: expected integer 0..65535 (line 3)"),
+  EXPECT_NE(r.output.find("badkey.toml:3: accel.max[2]: value 70000 out of range: expected 0 <= "
+                          "value <= 65535"),
             std::string::npos)
       << r.output;
   EXPECT_FALSE(fs::exists(path("cal.toml")));  // nothing written on failure

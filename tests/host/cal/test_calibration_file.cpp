@@ -107,7 +107,7 @@ TEST(CalibrationFile, SaveAndLoad) {
   std::filesystem::remove(path);
   auto missing = load_calibration_file(path);
   ASSERT_FALSE(missing.ok());
-  EXPECT_NE(missing.error().find(path.string() + ": cannot open"), std::string::npos);
+  EXPECT_NE(missing.message().find(path.string() + ": cannot open"), std::string::npos);
   auto bad_dir = save_calibration_file("/nonexistent-dir/x.toml", *f);
   EXPECT_FALSE(bad_dir.ok());
 }
@@ -119,58 +119,67 @@ struct BadCase {
 TEST(CalibrationFile, ErrorsNameTheKey) {
   const BadCase cases[] = {
       {"max = [40000, 40500, 39800]", "max = [40000, 40500, 70000]",
-       "calibration.toml: accel.max[2]: expected integer 0..65535 (line 5)"},
+       "calibration.toml:5: accel.max[2]: value 70000 out of range: expected 0 <= value <= 65535"},
       {"max = [40000, 40500, 39800]", "max = [40000, -1, 39800]",
-       "calibration.toml: accel.max[1]: expected integer 0..65535"},
+       "calibration.toml:5: accel.max[1]: value -1 out of range: expected 0 <= value <= 65535"},
       {"max = [40000, 40500, 39800]", "max = [40000.5, 40500, 39800]",
-       "calibration.toml: accel.max[0]: expected integer 0..65535"},
+       "calibration.toml:5: accel.max[0]: expected an integer, got a number"},
       {"max = [40000, 40500, 39800]", "max = [40000, 40500]",
-       "calibration.toml: accel.max: expected an array of 3 integers 0..65535"},
-      {"max = [40000, 40500, 39800]", "max = 5", "calibration.toml: accel.max: expected an array"},
+       "calibration.toml:5: accel.max: expected an array of 3 integers, got an array of 2"},
+      {"max = [40000, 40500, 39800]", "max = 5",
+       "calibration.toml:5: accel.max: expected an array of 3 integers, got an integer"},
       {"max = [40000, 40500, 39800]", "max = [40000, 24300, 39800]",
-       "calibration.toml: accel.max[1]: must be greater than accel.min[1] (got 24300 <= 24300)"},
+       "calibration.toml:5: accel.max[1]: must be greater than accel.min[1] (got 24300 <= 24300)"},
       {"min = [30000, 29800, 28000]", "min = [30000, 29800, 28000]\nfoo = 1",
-       "calibration.toml: mag.foo: unknown key (line 10)"},
-      {"version = 1", "version = 1\ngain = 2", "calibration.toml: gain: unknown key"},
+       "calibration.toml:10: mag.foo: unknown key (known here: max, min, correction)"},
+      {"version = 1", "version = 1\ngain = 2", "calibration.toml:2: gain: unknown key"},
       {"version = 1", "version = 2",
-       "calibration.toml: version: unsupported schema version 2 (this program reads version 1)"},
-      {"version = 1", "version = \"1\"", "calibration.toml: version: expected integer 1"},
-      {"version = 1\n", "", "calibration.toml: version: missing"},
+       "calibration.toml:1: version: unsupported schema version 2 (this program reads version "
+       "1)"},
+      {"version = 1", "version = \"1\"",
+       "calibration.toml:1: version: expected an integer, got a string"},
+      {"version = 1\n", "", "calibration.toml: version: missing (required)"},
       {"g_mps2 = 9.81", "g_mps2 = -9.81",
-       "calibration.toml: g_mps2: expected a number 0 < g < 2048"},
-      {"g_mps2 = 9.81", "g_mps2 = nan", "calibration.toml: g_mps2: expected a number"},
-      {"mag_field_gauss = 0.6", "mag_field_gauss = \"0.6\"", "calibration.toml: mag_field_gauss:"},
+       "calibration.toml:2: g_mps2: value -9.81 out of range: expected 0 < value < 2048"},
+      {"g_mps2 = 9.81", "g_mps2 = nan",
+       "calibration.toml:2: g_mps2: expected a finite number, got nan"},
+      {"mag_field_gauss = 0.6", "mag_field_gauss = \"0.6\"",
+       "calibration.toml:3: mag_field_gauss: expected a number, got a string"},
       {"[mag]\nmax = [36000, 36500, 37000]\nmin = [30000, 29800, 28000]\n", "",
-       "calibration.toml: mag: missing (required table)"},
-      {"[accel]", "accel = 3\n[accelx]", "calibration.toml: accelx: unknown key"},
+       "calibration.toml: mag: missing (required)"},
+      {"[accel]", "accel = 3\n[accelx]", "calibration.toml:5: accelx: unknown key"},
       {"sensitivity_mv_per_dps = [0.67, 0.7, 0.65]", "sensitivity_mv_per_dps = [0.67, 0, 0.65]",
-       "calibration.toml: gyro.sensitivity_mv_per_dps[1]: expected a number 0 < S <= 4294.967295"},
+       "calibration.toml:11: gyro.sensitivity_mv_per_dps[1]: value 0 out of range: expected 0 < "
+       "value <= 4294.967295 mV/(deg/s)"},
       {"sensitivity_mv_per_dps = [0.67, 0.7, 0.65]", "",
-       "calibration.toml: gyro.sensitivity_mv_per_dps: missing"},
+       "calibration.toml:10: gyro.sensitivity_mv_per_dps: missing (required)"},
       {"null = [32768, 32770.5, 32760]", "null = [32768, 32770.5, 65536]",
-       "calibration.toml: gyro.null[2]: expected a number 0..65535 (codes)"},
+       "calibration.toml:12: gyro.null[2]: value 65536 out of range: expected 0 <= value <= 65535 "
+       "codes"},
       {"null = [32768, 32770.5, 32760]", "nul = [1, 2, 3]",
-       "calibration.toml: gyro.nul: unknown key"},
+       "calibration.toml:12: gyro.nul: unknown key"},
       {"matrix = [[1,0,0],[0,-1,0],[0,0,-1]]", "matrix = [[1,0,0],[0,2,0],[0,0,-1]]",
-       "calibration.toml: mounting.matrix[1][1]: expected integer -1, 0 or 1"},
+       "calibration.toml:14: mounting.matrix[1][1]: value 2 out of range: expected -1 <= value <= "
+       "1"},
       {"matrix = [[1,0,0],[0,-1,0],[0,0,-1]]", "matrix = [[1,0,0],[1,0,0],[0,0,-1]]",
-       "calibration.toml: mounting.matrix: not a signed permutation"},
+       "calibration.toml:14: mounting.matrix: not a signed permutation"},
       {"matrix = [[1,0,0],[0,-1,0],[0,0,-1]]", "matrix = [[1,0,0],[0,-1,0]]",
-       "calibration.toml: mounting.matrix: expected 3 rows"},
-      {"[mounting]", "[mounting.extra]\n[mountingx]", "calibration.toml: mountingx: unknown key"},
+       "calibration.toml:14: mounting.matrix: expected an array of 3 rows, got an array of 2"},
+      {"[mounting]", "[mounting.extra]\n[mountingx]",
+       "calibration.toml:14: mountingx: unknown key"},
       {"min = [24000, 24300, 25000]",
        "min = [24000, 24300, 25000]\n[accel.correction]\nmatrix = [[1,0,0],[0,1,0],[0,0,1]]\n"
        "offset = [0, \"x\", 0]",
-       "calibration.toml: accel.correction.offset[1]: expected a finite number"},
+       "calibration.toml:9: accel.correction.offset[1]: expected a number, got a string"},
       {"min = [24000, 24300, 25000]", "min = [24000, 24300, 25000]\n[accel.correction]\nscale = 1",
-       "calibration.toml: accel.correction.scale: unknown key"},
+       "calibration.toml:8: accel.correction.scale: unknown key"},
       {"[gyro]", "[gyro", "calibration.toml:10: TOML syntax error"},
   };
   for (const auto& c : cases) {
     const std::string text = replace(kGood, c.from, c.to);
     auto f = parse_calibration_toml(text);
     ASSERT_FALSE(f.ok()) << c.to;
-    EXPECT_EQ(f.error().rfind(c.expect, 0), 0u)
+    EXPECT_EQ(f.message().rfind(c.expect, 0), 0u)
         << "got:      " << f.error() << "\nexpected: " << c.expect;
   }
 }
@@ -182,12 +191,12 @@ TEST(CalibrationFile, ToInputRangeChecks) {
   g.gyro_sensitivity_mv_per_dps[0] = 1e-7;  // rounds to 0 nV
   auto in = to_input(g, "x.toml");
   ASSERT_FALSE(in.ok());
-  EXPECT_EQ(in.error().rfind("x.toml: gyro.sensitivity_mv_per_dps[0]:", 0), 0u) << in.error();
+  EXPECT_EQ(in.message().rfind("x.toml: gyro.sensitivity_mv_per_dps[0]:", 0), 0u) << in.error();
   g = *f;
   g.accel_max[0] = g.accel_min[0];
   in = to_input(g);
   ASSERT_FALSE(in.ok());
-  EXPECT_NE(in.error().find("accel.max[0]"), std::string::npos);
+  EXPECT_NE(in.message().find("accel.max[0]"), std::string::npos);
   g = *f;
   g.g_mps2 = 3000;
   EXPECT_FALSE(HostCalibration::from_file(g).ok());

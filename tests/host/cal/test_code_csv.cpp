@@ -8,7 +8,7 @@
 namespace ahrs::cal {
 namespace {
 
-Expected<std::vector<RawSample>> read(const std::string& text) {
+host::Expected<std::vector<RawSample>> read(const std::string& text) {
   std::istringstream in(text);
   return read_code_csv(in, "codes.csv");
 }
@@ -55,7 +55,7 @@ TEST(CodeCsv, ErrorsNameLineAndColumn) {
   for (const auto& c : cases) {
     auto r = read(c.text);
     ASSERT_FALSE(r.ok()) << c.text;
-    EXPECT_EQ(r.error().rfind(c.expect, 0), 0u) << r.error();
+    EXPECT_EQ(r.message().rfind(c.expect, 0), 0u) << r.error();
   }
 }
 
@@ -89,7 +89,7 @@ TEST(GpadcCapture, DecodesFramesSkipsGarbage) {
   std::istringstream empty("hello\n");
   auto e = read_gpadc_capture(empty, "cap");
   ASSERT_FALSE(e.ok());
-  EXPECT_EQ(e.error().rfind("cap: no $GPADC frame found", 0), 0u);
+  EXPECT_EQ(e.message().rfind("cap: no $GPADC frame found", 0), 0u);
 }
 
 }  // namespace

@@ -179,12 +179,12 @@ TEST(AccelSixPosition, Rejections) {
   five.pop_back();
   auto r = label_positions(five);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().find("need at least 6"), std::string::npos) << r.error();
+  EXPECT_NE(r.message().find("need at least 6"), std::string::npos) << r.error();
   auto tilted = codes;
   tilted.push_back(arr(truth.codes(Vector3d(kG, kG, 0) / std::sqrt(2.0))));
   r = label_positions(tilted);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().find("position 7"), std::string::npos) << r.error();
+  EXPECT_NE(r.message().find("position 7"), std::string::npos) << r.error();
   auto dup = codes;
   dup[1] = dup[0];  // +x down twice, x up missing
   dup.push_back(codes[2]);
@@ -193,7 +193,7 @@ TEST(AccelSixPosition, Rejections) {
   missing.erase(missing.begin() + 3);
   auto fit = fit_accel_six_position(missing, kG, false);
   ASSERT_FALSE(fit.ok());
-  EXPECT_NE(fit.error().find("missing position +y down"), std::string::npos) << fit.error();
+  EXPECT_NE(fit.message().find("missing position +y down"), std::string::npos) << fit.error();
 }
 
 // A true magnetometer: v = W (c - o), W symmetric positive definite (soft iron), o hard iron.
@@ -276,13 +276,13 @@ TEST(MagEllipsoid, Rejections) {
   MagTruth truth;
   auto few = fit_mag_ellipsoid(sweep(truth, 20, 1.0, rng));
   ASSERT_FALSE(few.ok());
-  EXPECT_NE(few.error().find("20 points"), std::string::npos) << few.error();
+  EXPECT_NE(few.message().find("20 points"), std::string::npos) << few.error();
   auto flat = fit_mag_ellipsoid(sweep(truth, 500, 0.0, rng, true));
   EXPECT_FALSE(flat.ok());
   std::vector<Vector3> constant(100, Vector3{30000, 30000, 30000});
   auto still = fit_mag_ellipsoid(constant);
   ASSERT_FALSE(still.ok());
-  EXPECT_NE(still.error().find("do not change"), std::string::npos);
+  EXPECT_NE(still.message().find("do not change"), std::string::npos);
 }
 
 TEST(StillSegments, FindsSixPositionsInARecording) {

@@ -78,7 +78,7 @@ class EstimateCli : public ::testing::Test {
   std::string still_file(const std::string& name, int n, const std::vector<int>& nan_rows = {}) {
     const std::string path = (dir_ / name).string();
     ahrs::eval::ImuCsvWriter w;
-    EXPECT_TRUE(w.open(path, true).ok()) << w.error();
+    EXPECT_TRUE(w.open(path, true).ok());
     for (int i = 0; i < n; ++i) {
       ahrs::eval::ImuCsvRow r;
       r.t_s = 10.0 + i * 0.01;

@@ -44,10 +44,10 @@ class ImuCsvTest : public ::testing::Test {
   /// Reads all rows; returns the error text ("" when ok).
   std::string read_all(const std::string& path, ImuCsvFile& out,
                        const std::vector<std::string>& extra = {}) {
-    std::string error;
-    const Status s = read_imu_csv(path, out, error, extra);
-    EXPECT_EQ(s.ok(), error.empty()) << error;
-    return error;
+    auto r = read_imu_csv(path, extra);
+    if (!r) return r.message();
+    out = std::move(*r);
+    return "";
   }
 
   fs::path dir_;
@@ -142,7 +142,7 @@ TEST_F(ImuCsvTest, WriterRoundTripsExactlyAcrossManyChunks) {
   for (const char* name : {"round.csv.gz", "round.csv"}) {
     const std::string path = (dir_ / name).string();
     ImuCsvWriter w;
-    ASSERT_TRUE(w.open(path, true).ok()) << w.error();
+    ASSERT_TRUE(w.open(path, true).ok());
     for (const ImuCsvRow& r : rows) ASSERT_TRUE(w.write(r).ok());
     ASSERT_TRUE(w.close().ok());
     // THEN reading gives back exactly the same doubles (shortest round-trip formatting)
@@ -323,18 +323,19 @@ TEST_F(ImuCsvTest, StreamingReaderReportsStatsAndEnd) {
                                               "0,1,2,3,4,5,6,7,8,9\n"
                                               "1,nan,2,3,4,5,6,7,8,9\n");
   ImuCsvReader r;
-  ASSERT_TRUE(r.open(path).ok()) << r.error();
+  const auto opened = r.open(path);
+  ASSERT_TRUE(opened.ok()) << opened.error();
   EXPECT_TRUE(r.file_has_mag());
   EXPECT_EQ(r.columns().size(), 10u);
   ImuCsvRow row;
-  Result<bool> a = r.next(row);
+  host::Expected<bool> a = r.next(row);
   ASSERT_TRUE(a.ok());
   EXPECT_TRUE(*a);
-  Result<bool> b = r.next(row);
+  host::Expected<bool> b = r.next(row);
   ASSERT_TRUE(b.ok());
   EXPECT_TRUE(*b);
   EXPECT_FALSE(row.finite);
-  Result<bool> end = r.next(row);
+  host::Expected<bool> end = r.next(row);
   ASSERT_TRUE(end.ok());
   EXPECT_FALSE(*end);
   EXPECT_EQ(r.stats().rows, 2u);

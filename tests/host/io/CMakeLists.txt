@@ -7,3 +7,9 @@ ahrs_add_gtest(host_io_serial_pty_test SOURCES test_serial_pty.cpp LIBS ahrs_io 
 # SocketCAN on a real vcan0 (label can: run inside user-mode Linux by can_tests_on_vcan).
 ahrs_add_gtest(host_io_socketcan_test SOURCES test_socketcan.cpp LIBS ahrs_io LABELS can
                TIMEOUT 120)
+# The pipeline's three parts, each alone.
+ahrs_add_gtest(host_io_sample_clock_test SOURCES test_sample_clock.cpp LIBS ahrs_io)
+ahrs_add_gtest(host_io_startup_null_test SOURCES test_startup_null.cpp LIBS ahrs_io)
+ahrs_add_gtest(host_io_record_builder_test SOURCES test_record_builder.cpp LIBS ahrs_io)
+# The option table: every FilterConfig field settable, the reference in docs/host.md current.
+ahrs_add_gtest(host_io_options_test SOURCES test_options.cpp LIBS ahrs_io)

@@ -30,9 +30,9 @@ inline std::string calibration_toml(bool with_null) {
 
 inline cal::HostCalibration host_calibration(bool with_null) {
   auto f = cal::parse_calibration_toml(calibration_toml(with_null), "test-calibration.toml");
-  EXPECT_TRUE(f.ok()) << (f.ok() ? "" : f.error());
+  EXPECT_TRUE(f.ok()) << (f.ok() ? "" : f.message());
   auto h = cal::HostCalibration::from_file(*f);
-  EXPECT_TRUE(h.ok()) << (h.ok() ? "" : h.error());
+  EXPECT_TRUE(h.ok()) << (h.ok() ? "" : h.message());
   return *h;
 }
 

@@ -31,9 +31,9 @@ struct LiveSession {
   std::vector<std::string> logs;
 
   explicit LiveSession(const io::SessionConfig& cfg) {
-    std::string error;
-    s = io::Session::open(cfg, error);
-    EXPECT_NE(s, nullptr) << error;
+    auto opened = io::Session::open(cfg);
+    EXPECT_TRUE(opened.ok()) << (opened.ok() ? "" : opened.message());
+    if (opened) s = std::move(*opened);
     if (s) {
       s->set_callback([this](const io::AttitudeRecord& r) { records.push_back(r); });
       s->set_log([this](std::string_view m) { logs.emplace_back(m); });

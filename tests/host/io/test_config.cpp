@@ -9,7 +9,9 @@ namespace ahrs::io {
 namespace {
 
 bool apply(const std::string& text, RunOptions& o, std::string& e) {
-  return apply_config_text(text, "ahrs.toml", "/etc/ahrs", o, e);
+  const auto r = apply_config_text(text, "ahrs.toml", "/etc/ahrs", o);
+  e = r.ok() ? "" : r.message();
+  return r.ok();
 }
 
 TEST(Config, FullFileIsApplied) {
@@ -46,25 +48,26 @@ file = "/var/log/ahrs/raw.log"
                     o, e))
       << e;
   EXPECT_EQ(o.serial, "/dev/ttyUSB0");
-  EXPECT_EQ(o.baud, 460800u);
-  EXPECT_EQ(o.can_base_id, 0x200);
-  EXPECT_EQ(o.rate_hz, 200.0);
-  EXPECT_FALSE(o.adopt_board_rate);
-  EXPECT_TRUE(o.wait_for_device);
+  const SessionConfig& s = o.session;
+  EXPECT_EQ(s.baud, 460800u);
+  EXPECT_EQ(s.pipeline.can_layout.base_id, 0x200);
+  EXPECT_EQ(s.pipeline.rate_hz, 200.0);
+  EXPECT_FALSE(s.pipeline.adopt_board_rate);
+  EXPECT_TRUE(s.wait_for_device);
   EXPECT_EQ(o.calibration_file, "/etc/ahrs/board.toml");  // relative to the config's folder
-  EXPECT_EQ(o.still_s, 3.5);
-  EXPECT_EQ(o.still_timeout_s, 0.0);
-  EXPECT_EQ(o.filter, "paper");
-  EXPECT_EQ(o.frame, NavFrame::kEnu);
-  EXPECT_NEAR(o.filter_config.declination_rad, 2.5 * 3.14159265358979 / 180.0, 1e-12);
-  EXPECT_EQ(o.filter_config.accel_std_mps2, 0.8);
-  EXPECT_FALSE(o.filter_config.mag_enabled);
-  EXPECT_EQ(o.out, "/run/ahrs/attitude.csv");
-  EXPECT_EQ(o.format, OutputFormat::kJsonl);
-  EXPECT_EQ(o.udp, "5005");
-  EXPECT_EQ(o.udp_format, UdpFormat::kJsonl);
-  EXPECT_EQ(o.status_interval_s, 1.0);
-  EXPECT_EQ(o.record, "/var/log/ahrs/raw.log");
+  EXPECT_EQ(s.pipeline.still_s, 3.5);
+  EXPECT_EQ(s.pipeline.still_timeout_s, 0.0);
+  EXPECT_EQ(s.pipeline.filter, "paper");
+  EXPECT_EQ(s.pipeline.frame, NavFrame::kEnu);
+  EXPECT_NEAR(s.pipeline.filter_config.declination_rad, 2.5 * 3.14159265358979 / 180.0, 1e-12);
+  EXPECT_EQ(s.pipeline.filter_config.accel_std_mps2, 0.8);
+  EXPECT_FALSE(s.pipeline.filter_config.mag_enabled);
+  EXPECT_EQ(s.out_path, "/run/ahrs/attitude.csv");
+  EXPECT_EQ(s.out_format, OutputFormat{JsonlFormat{}});
+  EXPECT_EQ(s.udp_target, "5005");
+  EXPECT_EQ(s.udp_format, UdpFormat{JsonlFormat{}});
+  EXPECT_EQ(s.status_interval_s, 1.0);
+  EXPECT_EQ(s.record_path, "/var/log/ahrs/raw.log");
 }
 
 struct BadCase {
@@ -81,7 +84,8 @@ TEST(Config, ErrorsNameTheKeyAndLeaveTheOptionsUntouched) {
       {"[input]\nserial = \"/dev/a\"\ncan = \"can0\"\n", "not both"},
       {"[input]\nrate_hz = -5\n", "input.rate_hz: value -5 out of range"},
       {"[input]\ncan_base_id = 0x7FF\n", "input.can_base_id"},
-      {"[filter]\nname = \"kalman\"\n", "filter.name: unknown filter \"kalman\""},
+      {"[filter]\nname = \"kalman\"\n",
+       "filter.name: expected \"mekf\", \"paper\" or \"gyro\", got \"kalman\""},
       {"[filter]\nframe = \"xyz\"\n", "filter.frame: expected \"ned\" or \"enu\", got \"xyz\""},
       {"[filter.params]\naccel_std = 1\n", "filter.params.accel_std: unknown key"},
       {"[filter.params]\nmag_enabled = 1\n", "filter.params.mag_enabled: expected true or false"},
@@ -113,8 +117,9 @@ TEST(Config, ErrorsCarryTheLineNumber) {
 TEST(Config, MissingFileIsAnError) {
   RunOptions o;
   std::string e;
-  EXPECT_FALSE(load_config_file("/nonexistent/ahrs.toml", o, e));
-  EXPECT_NE(e.find("/nonexistent/ahrs.toml"), std::string::npos);
+  const auto r = load_config_file("/nonexistent/ahrs.toml", o);
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(r.message().find("/nonexistent/ahrs.toml"), std::string::npos);
 }
 
 }  // namespace

@@ -141,9 +141,9 @@ TEST(LogSource, RawLogWrittenIsReadBackChunkByChunkWithBadLinesCounted) {
     app << "not a line\n"
         << "3.000003 $TAIL";  // a malformed line, then a last line cut short
   }
-  std::string error;
-  auto src = open_log_source(path, {}, error);
-  ASSERT_NE(src, nullptr) << error;
+  auto opened = open_log_source(path, {});
+  ASSERT_TRUE(opened.ok()) << opened.error();
+  auto& src = *opened;
   EXPECT_EQ(src->kind(), SourceKind::kRawLog);
   Collect c;
   while (src->poll(c, 10).ok()) {
@@ -167,11 +167,11 @@ TEST(LogSource, DetectsCandumpAndPlainBytes) {
       << "(1699999999.000002) vcan1 101#2A008F778A291B79\n"
       << "(1699999999.000003) vcan0 101##0112233\n";
   }
-  std::string error;
   LogOptions only0;
   only0.candump_interface = "vcan0";
-  auto src = open_log_source(can_path, only0, error);
-  ASSERT_NE(src, nullptr) << error;
+  auto opened = open_log_source(can_path, only0);
+  ASSERT_TRUE(opened.ok()) << opened.error();
+  auto& src = *opened;
   EXPECT_EQ(src->kind(), SourceKind::kCandumpLog);
   Collect c;
   while (src->poll(c, 10).ok()) {
@@ -185,8 +185,9 @@ TEST(LogSource, DetectsCandumpAndPlainBytes) {
     std::ofstream f(bin, std::ios::binary);
     f << "$GPADC,garbage\r\n\x01\x02";
   }
-  auto plain = open_log_source(bin, {}, error);
-  ASSERT_NE(plain, nullptr);
+  auto plain_opened = open_log_source(bin, {});
+  ASSERT_TRUE(plain_opened.ok());
+  auto& plain = *plain_opened;
   EXPECT_EQ(plain->kind(), SourceKind::kPlainBytes);
   Collect p;
   while (plain->poll(p, 10).ok()) {
@@ -194,9 +195,9 @@ TEST(LogSource, DetectsCandumpAndPlainBytes) {
   ASSERT_EQ(p.bytes.size(), 1u);
   EXPECT_EQ(p.bytes[0].second, "$GPADC,garbage\r\n\x01\x02");
 
-  auto missing = open_log_source(temp_path("does-not-exist.log"), {}, error);
-  EXPECT_EQ(missing, nullptr);
-  EXPECT_NE(error.find("does-not-exist.log"), std::string::npos) << error;
+  auto missing = open_log_source(temp_path("does-not-exist.log"), {});
+  EXPECT_FALSE(missing.ok());
+  EXPECT_NE(missing.message().find("does-not-exist.log"), std::string::npos) << missing.error();
 }
 
 }  // namespace

@@ -79,20 +79,22 @@ TEST(Output, UdpDatagramLayout) {
 }
 
 TEST(Output, UdpTargetParsing) {
-  sockaddr_in a{};
-  std::string e;
-  ASSERT_TRUE(parse_udp_target("5005", a, e));
-  EXPECT_EQ(ntohs(a.sin_port), 5005);
-  EXPECT_EQ(ntohl(a.sin_addr.s_addr), INADDR_LOOPBACK);
-  ASSERT_TRUE(parse_udp_target(":6000", a, e));
-  EXPECT_EQ(ntohs(a.sin_port), 6000);
-  ASSERT_TRUE(parse_udp_target("127.0.0.2:7000", a, e));
-  EXPECT_EQ(ntohl(a.sin_addr.s_addr), 0x7F000002u);
-  EXPECT_FALSE(parse_udp_target("127.0.0.1:0", a, e));
-  EXPECT_FALSE(parse_udp_target("127.0.0.1:99999", a, e));
-  EXPECT_FALSE(parse_udp_target("host:", a, e));
-  EXPECT_FALSE(parse_udp_target("x:12ab", a, e));
-  EXPECT_NE(e.find("x:12ab"), std::string::npos);
+  auto a = parse_udp_target("5005");
+  ASSERT_TRUE(a.ok());
+  EXPECT_EQ(ntohs(a->sin_port), 5005);
+  EXPECT_EQ(ntohl(a->sin_addr.s_addr), INADDR_LOOPBACK);
+  a = parse_udp_target(":6000");
+  ASSERT_TRUE(a.ok());
+  EXPECT_EQ(ntohs(a->sin_port), 6000);
+  a = parse_udp_target("127.0.0.2:7000");
+  ASSERT_TRUE(a.ok());
+  EXPECT_EQ(ntohl(a->sin_addr.s_addr), 0x7F000002u);
+  EXPECT_FALSE(parse_udp_target("127.0.0.1:0").ok());
+  EXPECT_FALSE(parse_udp_target("127.0.0.1:99999").ok());
+  EXPECT_FALSE(parse_udp_target("host:").ok());
+  const auto e = parse_udp_target("x:12ab");
+  EXPECT_FALSE(e.ok());
+  EXPECT_NE(e.message().find("x:12ab"), std::string::npos);
 }
 
 TEST(Output, UdpSenderDeliversOneDatagramPerRecordToLoopback) {
@@ -107,9 +109,10 @@ TEST(Output, UdpSenderDeliversOneDatagramPerRecordToLoopback) {
   ASSERT_EQ(::getsockname(rx, reinterpret_cast<sockaddr*>(&addr), &len), 0);
   const std::string target = std::to_string(ntohs(addr.sin_port));
 
-  for (UdpFormat fmt : {UdpFormat::kBinary, UdpFormat::kJsonl}) {
+  for (UdpFormat fmt : {UdpFormat{BinaryFormat{}}, UdpFormat{JsonlFormat{}}}) {
     UdpSender tx;
-    ASSERT_TRUE(tx.open(target, fmt).ok()) << tx.error_text();
+    const auto opened = tx.open(target, fmt);
+    ASSERT_TRUE(opened.ok()) << opened.error();
     tx.send(sample_record());
     tx.send(sample_record());
     EXPECT_EQ(tx.sent(), 2u);
@@ -118,7 +121,7 @@ TEST(Output, UdpSenderDeliversOneDatagramPerRecordToLoopback) {
       ASSERT_EQ(::poll(&p, 1, 2000), 1);
       char buf[2048];
       const ssize_t n = ::recv(rx, buf, sizeof buf, 0);
-      if (fmt == UdpFormat::kBinary) {
+      if (std::holds_alternative<BinaryFormat>(fmt)) {
         ASSERT_EQ(n, static_cast<ssize_t>(kUdpDatagramBytes));
         std::uint32_t seq = 0;
         std::memcpy(&seq, buf + 108, 4);

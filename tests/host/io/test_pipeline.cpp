@@ -23,9 +23,9 @@ struct Harness {
   std::optional<Pipeline> p;
 
   explicit Harness(PipelineConfig cfg) {
-    std::string error;
-    p = Pipeline::create(cfg, error);
-    EXPECT_TRUE(p.has_value()) << error;
+    auto created = Pipeline::create(cfg);
+    EXPECT_TRUE(created.ok()) << (created.ok() ? "" : created.message());
+    if (created) p.emplace(std::move(*created));
     outputs.callback = [this](const AttitudeRecord& r) { records.push_back(r); };
     p->set_outputs(&outputs);
     p->set_log([this](std::string_view m) { logs.emplace_back(m); });
@@ -337,12 +337,12 @@ TEST(Pipeline, EnuFrameRotatesTheOutput) {
 TEST(Pipeline, UnknownFilterAndBadRateAreErrors) {
   PipelineConfig c = config_with_null();
   c.filter = "kalman9000";
-  std::string e;
-  EXPECT_FALSE(Pipeline::create(c, e).has_value());
-  EXPECT_NE(e.find("kalman9000"), std::string::npos);
+  const auto e = Pipeline::create(c);
+  EXPECT_FALSE(e.ok());
+  EXPECT_NE(e.message().find("kalman9000"), std::string::npos);
   c.filter = "paper";
   c.rate_hz = 0;
-  EXPECT_FALSE(Pipeline::create(c, e).has_value());
+  EXPECT_FALSE(Pipeline::create(c).ok());
 }
 
 }  // namespace

@@ -20,20 +20,19 @@ namespace {
 
 // Points `link` at `target` atomically (a new symlink renamed over the old one), so a reader
 // never sees the name missing or half made. A regular file or directory there is not replaced.
-bool make_link(const std::string& link, const std::string& target, std::string& error) {
+host::Expected<void> make_link(const std::string& link, const std::string& target) {
   struct stat st {};
   if (::lstat(link.c_str(), &st) == 0 && !S_ISLNK(st.st_mode)) {
-    error = "--link " + link + ": exists and is not a symlink; not replacing it";
-    return false;
+    return host::Error{"--link " + link + ": exists and is not a symlink; not replacing it"};
   }
   const std::string tmp = link + ".tmp." + std::to_string(::getpid());
   ::unlink(tmp.c_str());
   if (::symlink(target.c_str(), tmp.c_str()) != 0 || ::rename(tmp.c_str(), link.c_str()) != 0) {
-    error = "--link " + link + ": " + std::strerror(errno);
+    host::Error e{StatusCode::kUnavailable, "--link " + link + ": " + std::strerror(errno)};
     ::unlink(tmp.c_str());
-    return false;
+    return e;
   }
-  return true;
+  return {};
 }
 
 // Removes `link` if it still points at `target` (a newer board may have taken the name over).
@@ -92,90 +91,99 @@ BoardSim::~BoardSim() {
   if (truth_ != nullptr) std::fclose(truth_);
 }
 
-Status BoardSim::setup(std::string& error) {
-  // UART output.
-  if (!opt_.out.empty()) {
-    if (opt_.out == "pty") {
-      auto pty = std::make_unique<hal::posix::PtyMaster>();
-      if (Status s = pty->open(/*hold_slave_open=*/opt_.pty_hold); !s.ok()) {
-        error = "cannot create a pty: " + pty->error_text();
-        return s;
-      }
-      if (!opt_.pty_link.empty() && !make_link(opt_.pty_link, pty->slave_path(), error)) {
-        return StatusCode::kInvalidArgument;
-      }
-      std::fprintf(stderr, "pty: %s\n", pty->slave_path().c_str());
-      if (!opt_.pty_link.empty()) {
-        std::fprintf(stderr, "link: %s -> %s\n", opt_.pty_link.c_str(), pty->slave_path().c_str());
-      }
-      std::fflush(stderr);
-      pty_ = pty.get();
-      sink_ = std::move(pty);
-    } else if (opt_.out == "stdout" || opt_.out == "-") {
-      // --fast: the reader sets the pace (blocking); real time: never wait for the reader.
-      sink_ = std::make_unique<hal::posix::FdWriter>(1, opt_.fast);
-    } else if (is_char_device(opt_.out)) {
-      auto port = std::make_unique<hal::posix::SerialPort>();
-      hal::posix::SerialOptions so;
-      so.baud = opt_.baud != 0 ? opt_.baud : 115200;
-      so.flush_input = true;
-      if (Status s = port->open(opt_.out, so); !s.ok()) {
-        error = port->error_text();
-        return s;
-      }
-      sink_ = std::move(port);
-    } else {
-      auto file = std::make_unique<hal::posix::FdWriter>();
-      if (Status s = file->open_file(opt_.out); !s.ok()) {
-        error = file->error_text();
-        return s;
-      }
-      sink_ = std::move(file);
-    }
-    line_ = std::make_unique<sim::UartLine>(*sink_, clock_, opt_.baud, opt_.uart_fifo_bytes);
+host::Expected<void> BoardSim::open_pty() {
+  auto pty = std::make_unique<hal::posix::PtyMaster>();
+  if (Status s = pty->open(/*hold_slave_open=*/opt_.pty_hold); !s.ok()) {
+    return host::Error{s.code(), "cannot create a pty: " + pty->error_text()};
   }
-
-  // CAN output.
-  if (!opt_.can_iface.empty()) {
-    can_ = std::make_unique<hal::posix::SocketCan>();
-    hal::posix::SocketCanOptions co;
-    co.error_frames = false;
-    if (Status s = can_->open(opt_.can_iface, co); !s.ok()) {
-      error = "cannot open CAN interface " + opt_.can_iface + ": " + can_->error_text();
-      return s;
-    }
+  if (!opt_.pty_link.empty()) {
+    if (auto s = make_link(opt_.pty_link, pty->slave_path()); !s) return s;
   }
+  std::fprintf(stderr, "pty: %s\n", pty->slave_path().c_str());
+  if (!opt_.pty_link.empty()) {
+    std::fprintf(stderr, "link: %s -> %s\n", opt_.pty_link.c_str(), pty->slave_path().c_str());
+  }
+  std::fflush(stderr);
+  pty_ = pty.get();
+  sink_ = std::move(pty);
+  return {};
+}
 
-  // Calibration flash.
+host::Expected<void> BoardSim::open_uart() {
+  if (opt_.out.empty()) return {};
+  if (opt_.out == "pty") {
+    if (auto s = open_pty(); !s) return s;
+  } else if (opt_.out == "stdout" || opt_.out == "-") {
+    // --fast: the reader sets the pace (blocking); real time: never wait for the reader.
+    sink_ = std::make_unique<hal::posix::FdWriter>(1, opt_.fast);
+  } else if (is_char_device(opt_.out)) {
+    auto port = std::make_unique<hal::posix::SerialPort>();
+    hal::posix::SerialOptions so;
+    so.baud = opt_.baud != 0 ? opt_.baud : 115200;
+    so.flush_input = true;
+    if (Status s = port->open(opt_.out, so); !s.ok()) {
+      return host::Error{s.code(), port->error_text()};
+    }
+    sink_ = std::move(port);
+  } else {
+    auto file = std::make_unique<hal::posix::FdWriter>();
+    if (Status s = file->open_file(opt_.out); !s.ok()) {
+      return host::Error{s.code(), file->error_text()};
+    }
+    sink_ = std::move(file);
+  }
+  line_ = std::make_unique<sim::UartLine>(*sink_, clock_, opt_.baud, opt_.uart_fifo_bytes);
+  return {};
+}
+
+host::Expected<void> BoardSim::open_can() {
+  if (opt_.can_iface.empty()) return {};
+  can_ = std::make_unique<hal::posix::SocketCan>();
+  hal::posix::SocketCanOptions co;
+  co.error_frames = false;
+  if (Status s = can_->open(opt_.can_iface, co); !s.ok()) {
+    return host::Error{s.code(),
+                       "cannot open CAN interface " + opt_.can_iface + ": " + can_->error_text()};
+  }
+  return {};
+}
+
+host::Expected<void> BoardSim::open_flash() {
   if (!opt_.flash_path.empty()) {
     if (Status s = flash_.open(opt_.flash_path); !s.ok()) {
-      error = flash_.error_text();
-      return s;
+      return host::Error{s.code(), flash_.error_text()};
     }
   }
-  if (opt_.calibration_in_flash) {
-    const Result<ahrs::Calibration> c = nominal_calibration_record(opt_);
-    if (!c.ok()) {
-      error = std::string("nominal calibration: ") + c.status().str();
-      return c.status();
-    }
-    fw::CalibrationStore store;
-    if (Status s = store.store(flash_, *c); !s.ok()) {
-      error = std::string("writing the calibration record: ") + s.str();
-      return s;
-    }
+  if (!opt_.calibration_in_flash) return {};
+  const Result<ahrs::Calibration> c = nominal_calibration_record(opt_);
+  if (!c.ok()) {
+    return host::Error{c.status().code(), std::string("nominal calibration: ") + c.status().str()};
   }
+  fw::CalibrationStore store;
+  if (Status s = store.store(flash_, *c); !s.ok()) {
+    return host::Error{s.code(), std::string("writing the calibration record: ") + s.str()};
+  }
+  return {};
+}
 
-  // Truth file.
-  if (!opt_.truth_path.empty()) {
-    truth_ = std::fopen(opt_.truth_path.c_str(), "w");
-    if (truth_ == nullptr) {
-      error = opt_.truth_path + ": cannot create";
-      return StatusCode::kNotFound;
-    }
-    std::fprintf(truth_, "counter,t,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg\n");
+host::Expected<void> BoardSim::open_truth() {
+  if (opt_.truth_path.empty()) return {};
+  truth_ = std::fopen(opt_.truth_path.c_str(), "w");
+  if (truth_ == nullptr) {
+    return host::Error{StatusCode::kNotFound, opt_.truth_path + ": cannot create"};
   }
+  std::fprintf(truth_, "counter,t,qw,qx,qy,qz,roll_deg,pitch_deg,yaw_deg\n");
+  return {};
+}
 
+host::Expected<void> BoardSim::setup() {
+  if (auto s = open_uart()
+                   .and_then([&] { return open_can(); })
+                   .and_then([&] { return open_flash(); })
+                   .and_then([&] { return open_truth(); });
+      !s) {
+    return s;
+  }
   fw::AppConfig cfg;
   cfg.sample_rate_hz = opt_.rate_hz;
   cfg.uart_form = line_ ? opt_.form : fw::UartForm::kOff;
@@ -186,10 +194,9 @@ Status BoardSim::setup(std::string& error) {
       fw::AppHal{spi_, clock_, timer_, watchdog_, flash_, line_.get(), can_.get()}, cfg);
   clock_.set_us(0);
   if (Status s = app_->start(); !s.ok()) {
-    error = std::string("firmware start failed: ") + s.str();
-    return s;
+    return host::Error{s.code(), std::string("firmware start failed: ") + s.str()};
   }
-  return Status::Ok();
+  return {};
 }
 
 void BoardSim::apply_fault(double t_s) {

@@ -12,6 +12,7 @@
 #include "ahrs/fw/app.hpp"
 #include "ahrs/hal/posix/file_flash.hpp"
 #include "ahrs/hal/posix/monotonic_clock.hpp"
+#include "ahrs/host/expected.hpp"
 #include "ahrs/sim/ads8344_emulator.hpp"
 #include "ahrs/sim/scenario.hpp"
 #include "ahrs/sim/sensor_model.hpp"
@@ -49,8 +50,8 @@ class BoardSim {
   BoardSim& operator=(const BoardSim&) = delete;
 
   /// Opens the outputs, the truth file and the flash; starts the app. On a pty, prints
-  /// "pty: /dev/pts/N" on stderr. Errors name the device or file in `error`.
-  Status setup(std::string& error);
+  /// "pty: /dev/pts/N" on stderr. Errors name the device or file.
+  host::Expected<void> setup();
 
   /// Runs until the duration ends, `stop` becomes non-zero, or the output goes away.
   SimReport run(const volatile std::sig_atomic_t& stop);
@@ -58,6 +59,11 @@ class BoardSim {
   [[nodiscard]] const sim::Scenario& scenario() const { return scenario_; }
 
  private:
+  host::Expected<void> open_uart();
+  host::Expected<void> open_pty();
+  host::Expected<void> open_can();
+  host::Expected<void> open_flash();
+  host::Expected<void> open_truth();
   void apply_fault(double t_s);
   bool pty_peer_gone();
   void write_truth(std::uint64_t counter, const sim::Truth& t);

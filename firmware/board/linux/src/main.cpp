@@ -87,9 +87,8 @@ int main(int argc, char** argv) {
 
   ahrs::sim::parse_scenario_kind(scenario.c_str(), opt.scenario.kind);
   if (!scenario_file.empty()) {
-    std::string err;
-    if (!ahrs::board::load_scenario_file(scenario_file, opt, err).ok()) {
-      std::fprintf(stderr, "ahrs-board-sim: %s\n", err.c_str());
+    if (auto s = ahrs::board::load_scenario_file(scenario_file, opt); !s) {
+      std::fprintf(stderr, "ahrs-board-sim: %s\n", s.message().c_str());
       return 2;
     }
     // An explicit --scenario wins over the file.
@@ -138,9 +137,8 @@ int main(int argc, char** argv) {
   sigaction(SIGTERM, &sa, nullptr);
 
   ahrs::board::BoardSim sim(opt);
-  std::string err;
-  if (!sim.setup(err).ok()) {
-    std::fprintf(stderr, "ahrs-board-sim: %s\n", err.c_str());
+  if (auto s = sim.setup(); !s) {
+    std::fprintf(stderr, "ahrs-board-sim: %s\n", s.message().c_str());
     return 1;
   }
   const double run_s = opt.duration_s.value_or(sim.scenario().duration_s());

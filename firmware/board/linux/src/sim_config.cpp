@@ -1,80 +1,169 @@
 // Scenario TOML file, nominal calibration TOML (see docs/simulated-board.md).
 #include "sim_config.hpp"
 
-#include <toml++/toml.h>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
+#include <string_view>
+#include <vector>
+
+#include "ahrs/host/toml_reader.hpp"
 
 namespace ahrs::board {
 namespace {
 
+using host::Expected;
+using host::Range;
+using host::TomlTable;
 using sim::TriadErrors;
-using sim::Vec3;
 
-bool get_double(const toml::table& t, const char* key, double& out, std::string& err) {
-  const toml::node* n = t.get(key);
-  if (n == nullptr) return true;
-  if (auto v = n->value<double>()) {
-    if (!std::isfinite(*v)) {
-      err = std::string("key '") + key + "' is not finite";
-      return false;
-    }
-    out = *v;
-    return true;
-  }
-  err = std::string("key '") + key + "' must be a number";
-  return false;
+constexpr std::array<std::string_view, 3> kScenarioNames = {"still", "turn", "cart"};
+constexpr Range kPositive{0, 1e308, /*lo_open=*/true};
+constexpr Range kNonNegative{0, 1e308};
+
+// One sensor's errors: [gyro], [accel], [mag] with the unit-named keys of that sensor.
+struct TriadKeys {
+  const char* table;
+  const char* sensitivity;
+  const char* bias;
+  const char* noise;
+  bool gyro;  ///< also drift_dps_per_s and bias_walk_dps_per_sqrt_s
+};
+constexpr TriadKeys kGyroKeys{"gyro", "sensitivity_mv_per_dps", "bias_dps", "noise_dps_per_sqrt_hz",
+                              true};
+constexpr TriadKeys kAccelKeys{"accel", "sensitivity_v_per_g", "bias_g", "noise_g_per_sqrt_hz",
+                               false};
+constexpr TriadKeys kMagKeys{"mag", "sensitivity_v_per_gauss", "bias_gauss",
+                             "noise_gauss_per_sqrt_hz", false};
+
+Expected<void> read_triad(const TomlTable& t, const TriadKeys& k, TriadErrors& e) {
+  return t.get(k.sensitivity, e.sensitivity, kPositive)
+      .and_then([&] { return t.get("null_v", e.null_v); })
+      .and_then([&] { return t.get(k.bias, e.bias); })
+      .and_then([&] { return t.get("scale_error", e.scale_error); })
+      .and_then([&] { return t.get("misalignment_rad", e.misalignment); })
+      .and_then([&] { return t.get(k.noise, e.noise_density, kNonNegative); });
 }
 
-bool get_vec3(const toml::table& t, const char* key, Vec3& out, std::string& err) {
-  const toml::node* n = t.get(key);
-  if (n == nullptr) return true;
-  const toml::array* a = n->as_array();
-  if (a == nullptr || a->size() != 3) {
-    err = std::string("key '") + key + "' must be an array of 3 numbers";
-    return false;
+Expected<void> read_sensor(const TomlTable& root, const TriadKeys& k, sim::SensorModelConfig& sm,
+                           TriadErrors& e) {
+  auto t = root.table(k.table);
+  if (!t) return t.error();
+  if (!*t) return {};
+  const TomlTable& st = **t;
+  std::vector<std::string_view> known = {k.sensitivity, "null_v",           k.bias,
+                                         "scale_error", "misalignment_rad", k.noise};
+  if (k.gyro) {
+    known.push_back("drift_dps_per_s");
+    known.push_back("bias_walk_dps_per_sqrt_s");
   }
-  for (std::size_t i = 0; i < 3; ++i) {
-    const toml::node* e = a->get(i);
-    const std::optional<double> v = e != nullptr ? e->value<double>() : std::nullopt;
-    if (!v || !std::isfinite(*v)) {
-      err = std::string("key '") + key + "' must be an array of 3 numbers";
-      return false;
-    }
-    out[i] = *v;
-  }
-  return true;
+  return st.only(known)
+      .and_then([&] { return read_triad(st, k, e); })
+      .and_then([&]() -> Expected<void> {
+        if (!k.gyro) return {};
+        return st.get("drift_dps_per_s", sm.gyro_drift_dps_per_s).and_then([&] {
+          return st.get("bias_walk_dps_per_sqrt_s", sm.gyro_bias_walk_dps_per_sqrt_s);
+        });
+      });
 }
 
-bool get_mat3(const toml::table& t, const char* key, sim::Mat3& out, std::string& err) {
-  const toml::node* n = t.get(key);
-  if (n == nullptr) return true;
-  const toml::array* a = n->as_array();
-  bool ok = a != nullptr && a->size() == 3;
-  for (std::size_t r = 0; ok && r < 3; ++r) {
-    const toml::node* rn = a->get(r);
-    const toml::array* row = rn != nullptr ? rn->as_array() : nullptr;
-    ok = row != nullptr && row->size() == 3;
-    for (std::size_t c = 0; ok && c < 3; ++c) {
-      const toml::node* cn = row->get(c);
-      const std::optional<double> v = cn != nullptr ? cn->value<double>() : std::nullopt;
-      ok = v.has_value() && std::isfinite(*v);
-      if (ok) out[r][c] = *v;
-    }
-  }
-  if (!ok) err = std::string("key '") + key + "' must be a 3x3 array of numbers";
-  return ok;
+// Reads table `name` of the root (absent: nothing) with `known` keys and `read(table)`.
+template <typename F>
+Expected<void> read_table(const TomlTable& root, const char* name,
+                          std::initializer_list<std::string_view> known, F&& read) {
+  auto t = root.table(name);
+  if (!t) return t.error();
+  if (!*t) return {};
+  return (*t)->only(known).and_then([&] { return read(**t); });
 }
 
-bool get_triad(const toml::table& root, const char* name, const char* sens_key,
-               const char* bias_key, const char* noise_key, TriadErrors& e, std::string& err) {
-  const toml::table* t = root[name].as_table();
-  if (t == nullptr) return true;
-  return get_double(*t, sens_key, e.sensitivity, err) && get_double(*t, "null_v", e.null_v, err) &&
-         get_vec3(*t, bias_key, e.bias, err) && get_vec3(*t, "scale_error", e.scale_error, err) &&
-         get_mat3(*t, "misalignment_rad", e.misalignment, err) &&
-         get_double(*t, noise_key, e.noise_density, err);
+Expected<void> read_mounting(const TomlTable& root, sim::SensorModelConfig& sm) {
+  return read_table(root, "mounting", {"matrix"}, [&](const TomlTable& t) -> Expected<void> {
+    if (!t.has("matrix")) return {};
+    sim::Mat3 m{};
+    if (auto s = t.get("matrix", m, Range{-1, 1}); !s) return s;
+    // A signed permutation: entries -1/0/1, one non-zero per row and per column.
+    std::array<int, 3> row_count{}, col_count{};
+    for (std::size_t r = 0; r < 3; ++r) {
+      for (std::size_t c = 0; c < 3; ++c) {
+        const double v = m[r][c];
+        if (v != 0 && v != 1 && v != -1) row_count[r] = 99;
+        if (v != 0) {
+          ++row_count[r];
+          ++col_count[c];
+        }
+      }
+    }
+    if (row_count != std::array<int, 3>{1, 1, 1} || col_count != std::array<int, 3>{1, 1, 1}) {
+      return t.error("matrix", "must be a signed permutation (entries -1/0/1)");
+    }
+    for (std::size_t r = 0; r < 3; ++r) {
+      for (std::size_t c = 0; c < 3; ++c) sm.mounting[r][c] = static_cast<int>(m[r][c]);
+    }
+    return {};
+  });
+}
+
+Expected<void> read_top_level(const TomlTable& root, SimOptions& opt) {
+  sim::ScenarioConfig& sc = opt.scenario;
+  std::size_t kind = static_cast<std::size_t>(sc.kind);
+  std::int64_t seed = 0;
+  return root.get_choice("scenario", kScenarioNames, kind)
+      .and_then([&]() -> Expected<void> {
+        sc.kind = static_cast<sim::ScenarioKind>(kind);
+        if (!root.has("seed")) return {};
+        auto s = root.get("seed", seed);
+        if (s) {
+          sc.seed = static_cast<std::uint64_t>(seed);
+          opt.sensors.seed = static_cast<std::uint64_t>(seed) + 1000;
+        }
+        return s;
+      })
+      .and_then([&] { return root.get("g_mps2", sc.g_mps2); })
+      .and_then([&] { return root.get("heading_deg", sc.heading_deg); });
+}
+
+Expected<void> read_motion(const TomlTable& root, sim::ScenarioConfig& sc) {
+  return read_table(root, "still", {"duration_s", "roll_deg", "pitch_deg"},
+                    [&](const TomlTable& t) {
+                      return t.get("duration_s", sc.still_duration_s)
+                          .and_then([&] { return t.get("roll_deg", sc.still_roll_deg); })
+                          .and_then([&] { return t.get("pitch_deg", sc.still_pitch_deg); });
+                    })
+      .and_then([&] {
+        return read_table(root, "turn", {"rate_dps", "angle_deg", "lead_in_s", "lead_out_s"},
+                          [&](const TomlTable& t) {
+                            return t.get("rate_dps", sc.turn_rate_dps)
+                                .and_then([&] { return t.get("angle_deg", sc.turn_angle_deg); })
+                                .and_then([&] { return t.get("lead_in_s", sc.lead_in_s); })
+                                .and_then([&] { return t.get("lead_out_s", sc.lead_out_s); });
+                          });
+      })
+      .and_then([&] {
+        return read_table(
+            root, "cart",
+            {"radius_m", "speed_mps", "ramp_s", "lead_in_s", "lead_out_s", "roll_jitter_deg",
+             "pitch_jitter_deg"},
+            [&](const TomlTable& t) {
+              return t.get("radius_m", sc.radius_m, kPositive)
+                  .and_then([&] { return t.get("speed_mps", sc.speed_mps, kPositive); })
+                  .and_then([&] { return t.get("ramp_s", sc.ramp_s); })
+                  .and_then([&] { return t.get("lead_in_s", sc.lead_in_s); })
+                  .and_then([&] { return t.get("lead_out_s", sc.lead_out_s); })
+                  .and_then([&] { return t.get("roll_jitter_deg", sc.roll_jitter_deg); })
+                  .and_then([&] { return t.get("pitch_jitter_deg", sc.pitch_jitter_deg); });
+            });
+      })
+      .and_then([&] {
+        return read_table(
+            root, "field", {"strength_gauss", "dip_deg", "declination_deg"},
+            [&](const TomlTable& t) {
+              return t.get("strength_gauss", sc.field.strength_gauss)
+                  .and_then([&] { return t.get("dip_deg", sc.field.dip_deg); })
+                  .and_then([&] { return t.get("declination_deg", sc.field.declination_deg); });
+            });
+      });
 }
 
 std::string fmt(double v) {
@@ -85,125 +174,23 @@ std::string fmt(double v) {
 
 }  // namespace
 
-Status load_scenario_file(const std::string& path, SimOptions& opt, std::string& error) {
-  toml::table root;
-  try {
-    root = toml::parse_file(path);  // this build of toml++ reports errors by exception
-  } catch (const toml::parse_error& pe) {
-    std::ostringstream os;
-    os << path << ":" << pe.source().begin.line << ": " << pe.description();
-    error = os.str();
-    return StatusCode::kInvalidArgument;
-  }
-  std::string err;
-  auto fail = [&](const std::string& where) {
-    error = path + ": " + where + (err.empty() ? "" : ": " + err);
-    return Status(StatusCode::kInvalidArgument);
-  };
-  sim::ScenarioConfig& sc = opt.scenario;
-  if (auto s = root["scenario"].value<std::string>()) {
-    if (!sim::parse_scenario_kind(s->c_str(), sc.kind)) {
-      err = "'" + *s + "' (still, turn or cart)";
-      return fail("scenario");
-    }
-  }
-  if (auto s = root["seed"].value<std::int64_t>()) {
-    sc.seed = static_cast<std::uint64_t>(*s);
-    opt.sensors.seed = static_cast<std::uint64_t>(*s) + 1000;
-  }
-  if (!get_double(root, "g_mps2", sc.g_mps2, err) ||
-      !get_double(root, "heading_deg", sc.heading_deg, err)) {
-    return fail("top level");
-  }
-  if (const toml::table* t = root["still"].as_table()) {
-    if (!get_double(*t, "duration_s", sc.still_duration_s, err) ||
-        !get_double(*t, "roll_deg", sc.still_roll_deg, err) ||
-        !get_double(*t, "pitch_deg", sc.still_pitch_deg, err)) {
-      return fail("[still]");
-    }
-  }
-  if (const toml::table* t = root["turn"].as_table()) {
-    if (!get_double(*t, "rate_dps", sc.turn_rate_dps, err) ||
-        !get_double(*t, "angle_deg", sc.turn_angle_deg, err) ||
-        !get_double(*t, "lead_in_s", sc.lead_in_s, err) ||
-        !get_double(*t, "lead_out_s", sc.lead_out_s, err)) {
-      return fail("[turn]");
-    }
-  }
-  if (const toml::table* t = root["cart"].as_table()) {
-    if (!get_double(*t, "radius_m", sc.radius_m, err) ||
-        !get_double(*t, "speed_mps", sc.speed_mps, err) ||
-        !get_double(*t, "ramp_s", sc.ramp_s, err) ||
-        !get_double(*t, "lead_in_s", sc.lead_in_s, err) ||
-        !get_double(*t, "lead_out_s", sc.lead_out_s, err) ||
-        !get_double(*t, "roll_jitter_deg", sc.roll_jitter_deg, err) ||
-        !get_double(*t, "pitch_jitter_deg", sc.pitch_jitter_deg, err)) {
-      return fail("[cart]");
-    }
-    if (sc.radius_m <= 0 || sc.speed_mps <= 0) {
-      err = "radius_m and speed_mps must be > 0";
-      return fail("[cart]");
-    }
-  }
-  if (const toml::table* t = root["field"].as_table()) {
-    if (!get_double(*t, "strength_gauss", sc.field.strength_gauss, err) ||
-        !get_double(*t, "dip_deg", sc.field.dip_deg, err) ||
-        !get_double(*t, "declination_deg", sc.field.declination_deg, err)) {
-      return fail("[field]");
-    }
-  }
-  sim::SensorModelConfig& sm = opt.sensors;
-  if (!get_triad(root, "gyro", "sensitivity_mv_per_dps", "bias_dps", "noise_dps_per_sqrt_hz",
-                 sm.gyro, err)) {
-    return fail("[gyro]");
-  }
-  if (const toml::table* t = root["gyro"].as_table()) {
-    if (!get_vec3(*t, "drift_dps_per_s", sm.gyro_drift_dps_per_s, err) ||
-        !get_double(*t, "bias_walk_dps_per_sqrt_s", sm.gyro_bias_walk_dps_per_sqrt_s, err)) {
-      return fail("[gyro]");
-    }
-  }
-  if (!get_triad(root, "accel", "sensitivity_v_per_g", "bias_g", "noise_g_per_sqrt_hz", sm.accel,
-                 err)) {
-    return fail("[accel]");
-  }
-  if (!get_triad(root, "mag", "sensitivity_v_per_gauss", "bias_gauss", "noise_gauss_per_sqrt_hz",
-                 sm.mag, err)) {
-    return fail("[mag]");
-  }
-  if (const toml::table* t = root["mounting"].as_table()) {
-    sim::Mat3 m{};
-    if (!get_mat3(*t, "matrix", m, err)) return fail("[mounting]");
-    if (t->get("matrix") != nullptr) {
-      // A signed permutation: entries -1/0/1, one non-zero per row and per column.
-      int rows_ok = 0;
-      std::array<int, 3> col_count{};
-      for (std::size_t r = 0; r < 3; ++r) {
-        int nz = 0;
-        for (std::size_t c = 0; c < 3; ++c) {
-          const double v = m[r][c];
-          if (v != 0 && v != 1 && v != -1) nz = 99;
-          if (v != 0) {
-            ++nz;
-            ++col_count[c];
-          }
-          sm.mounting[r][c] = static_cast<int>(v);
-        }
-        rows_ok += nz == 1 ? 1 : 0;
-      }
-      if (rows_ok != 3 || col_count != std::array<int, 3>{1, 1, 1}) {
-        err = "matrix must be a signed permutation (entries -1/0/1)";
-        return fail("[mounting]");
-      }
-    }
-  }
-  for (const TriadErrors* e : {&sm.gyro, &sm.accel, &sm.mag}) {
-    if (e->sensitivity <= 0 || e->noise_density < 0) {
-      err = "sensitivity must be > 0 and noise >= 0";
-      return fail("sensor errors");
-    }
-  }
-  return Status::Ok();
+host::Expected<void> load_scenario_file(const std::string& path, SimOptions& opt) {
+  auto doc = host::TomlDocument::load(path);
+  if (!doc) return doc.error();
+  const TomlTable root = doc->root();
+  SimOptions o = opt;  // all or nothing
+  sim::SensorModelConfig& sm = o.sensors;
+  auto s = root.only({"scenario", "seed", "g_mps2", "heading_deg", "still", "turn", "cart", "field",
+                      "gyro", "accel", "mag", "mounting"})
+               .and_then([&] { return read_top_level(root, o); })
+               .and_then([&] { return read_motion(root, o.scenario); })
+               .and_then([&] { return read_sensor(root, kGyroKeys, sm, sm.gyro); })
+               .and_then([&] { return read_sensor(root, kAccelKeys, sm, sm.accel); })
+               .and_then([&] { return read_sensor(root, kMagKeys, sm, sm.mag); })
+               .and_then([&] { return read_mounting(root, sm); });
+  if (!s) return s;
+  opt = o;
+  return {};
 }
 
 std::string calibration_toml(const SimOptions& opt) {

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "ahrs/fw/app.hpp"
+#include "ahrs/host/expected.hpp"
 #include "ahrs/sim/scenario.hpp"
 #include "ahrs/sim/sensor_model.hpp"
 #include "ahrs/status.hpp"
@@ -51,9 +52,10 @@ struct SimOptions {
   std::uint32_t spi_clock_hz = 1'312'500;  ///< SPI1 at 84 MHz / 64
 };
 
-/// Reads a scenario TOML file over `opt` (only the keys present change anything). Returns
-/// kNotFound / kInvalidArgument with `error` set (file, line and key named).
-Status load_scenario_file(const std::string& path, SimOptions& opt, std::string& error);
+/// Reads a scenario TOML file over `opt` (only the keys present change anything; all or
+/// nothing). Errors name the file, line and key: kNotFound (cannot open), kInvalidArgument
+/// (syntax, an unknown key, a wrong type or value).
+host::Expected<void> load_scenario_file(const std::string& path, SimOptions& opt);
 
 /// The calibration TOML (schema v1) of the model's nominal calibration, as text.
 std::string calibration_toml(const SimOptions& opt);

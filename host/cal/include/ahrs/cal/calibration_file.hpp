@@ -29,8 +29,9 @@
 // misalignment (accelerometer), the soft-iron matrix (magnetometer) and the sub-code residual of
 // rounding the fitted null and span to integer codes.
 //
-// Unknown keys, wrong types and out-of-range values are errors that name the key, e.g.
-//   "calibration.toml: accel.max[2]: expected integer 0..65535 (line 6)"
+// Unknown keys, wrong types and out-of-range values are errors that name the file, the line and
+// the key (ahrs/host/toml_reader.hpp), e.g.
+//   "calibration.toml:6: accel.max[2]: value 70000 out of range: expected 0 <= value <= 65535"
 #pragma once
 
 #include <array>
@@ -40,8 +41,8 @@
 #include <string>
 #include <string_view>
 
-#include "ahrs/cal/expected.hpp"
 #include "ahrs/calibration.hpp"
+#include "ahrs/host/expected.hpp"
 #include "ahrs/sample.hpp"
 
 namespace ahrs::cal {
@@ -79,30 +80,31 @@ struct CalibrationFile {
 };
 
 /// Parses schema v1 text. `source_name` prefixes every error message.
-Expected<CalibrationFile> parse_calibration_toml(std::string_view text,
-                                                 std::string_view source_name = "calibration.toml");
+host::Expected<CalibrationFile> parse_calibration_toml(
+    std::string_view text, std::string_view source_name = "calibration.toml");
 /// Reads and parses a file (errors name the path).
-Expected<CalibrationFile> load_calibration_file(const std::filesystem::path& path);
+host::Expected<CalibrationFile> load_calibration_file(const std::filesystem::path& path);
 
 /// Schema v1 text with comments; parse_calibration_toml(to_toml(f)) == f (doubles round-trip).
 std::string to_toml(const CalibrationFile& file);
 /// Writes to_toml(file) to `path` (via a temporary file and rename).
-Done save_calibration_file(const std::filesystem::path& path, const CalibrationFile& file);
+host::Expected<void> save_calibration_file(const std::filesystem::path& path,
+                                           const CalibrationFile& file);
 
 /// The file's values in the fixed-point inputs' integer units (g and field in micro units,
 /// sensitivity in nV/(deg/s), gyro null in Q16.15), with range checks naming the key.
-Expected<CalibrationInput> to_input(const CalibrationFile& file,
-                                    std::string_view source_name = "calibration.toml");
+host::Expected<CalibrationInput> to_input(const CalibrationFile& file,
+                                          std::string_view source_name = "calibration.toml");
 
 /// What the host applies to every raw sample: the fixed-point step of common/ (identical to the
 /// board's) and then, in double, the optional corrections.
 class HostCalibration {
  public:
   /// Validates and converts a file (errors as to_input(), plus the fixed-point rejections).
-  static Expected<HostCalibration> from_file(const CalibrationFile& file,
-                                             std::string_view source_name = "calibration.toml");
+  static host::Expected<HostCalibration> from_file(
+      const CalibrationFile& file, std::string_view source_name = "calibration.toml");
   /// Loads a file and converts it.
-  static Expected<HostCalibration> load(const std::filesystem::path& path);
+  static host::Expected<HostCalibration> load(const std::filesystem::path& path);
 
   /// The fixed-point calibration (the board's record holds exactly this).
   [[nodiscard]] const Calibration& fixed() const { return fixed_; }

@@ -18,24 +18,24 @@
 #include <string_view>
 #include <vector>
 
-#include "ahrs/cal/expected.hpp"
+#include "ahrs/host/expected.hpp"
 #include "ahrs/sample.hpp"
 
 namespace ahrs::cal {
 
 /// Reads all rows. Errors name the source, line and column ("codes.csv:12: m_y: ...").
-Expected<std::vector<RawSample>> read_code_csv(std::istream& in,
-                                               std::string_view source_name = "codes.csv");
-Expected<std::vector<RawSample>> read_code_csv(const std::filesystem::path& path);
+host::Expected<std::vector<RawSample>> read_code_csv(std::istream& in,
+                                                     std::string_view source_name = "codes.csv");
+host::Expected<std::vector<RawSample>> read_code_csv(const std::filesystem::path& path);
 
 /// The sample sets of a raw capture of the board's $GPADC text stream (paper or checked form,
 /// e.g. `ahrs-board-sim --out FILE` or a serial capture), decoded with common's GpadcDecoder.
 /// Rejected sentences are skipped and counted in `rejected` (when given); status sentences are
 /// ignored. An error when the file cannot be read or holds no frame at all.
-Expected<std::vector<RawSample>> read_gpadc_capture(std::istream& in,
-                                                    std::string_view source_name = "capture",
-                                                    std::uint64_t* rejected = nullptr);
-Expected<std::vector<RawSample>> read_gpadc_capture(const std::filesystem::path& path,
-                                                    std::uint64_t* rejected = nullptr);
+host::Expected<std::vector<RawSample>> read_gpadc_capture(std::istream& in,
+                                                          std::string_view source_name = "capture",
+                                                          std::uint64_t* rejected = nullptr);
+host::Expected<std::vector<RawSample>> read_gpadc_capture(const std::filesystem::path& path,
+                                                          std::uint64_t* rejected = nullptr);
 
 }  // namespace ahrs::cal

@@ -22,8 +22,8 @@
 #include <vector>
 
 #include "ahrs/cal/calibration_file.hpp"
-#include "ahrs/cal/expected.hpp"
 #include "ahrs/calibration.hpp"
+#include "ahrs/host/expected.hpp"
 #include "ahrs/sample.hpp"
 
 namespace ahrs::cal {
@@ -70,13 +70,13 @@ struct AccelPosition {
 
 /// Labels each position by its dominant axis and direction. Error when a position is not within
 /// `max_tilt_deg` of an axis, or when one of the six labels is missing.
-Expected<std::vector<AccelPosition>> label_positions(const std::vector<Vector3>& codes,
-                                                     double max_tilt_deg = 20.0);
+host::Expected<std::vector<AccelPosition>> label_positions(const std::vector<Vector3>& codes,
+                                                           double max_tilt_deg = 20.0);
 
 /// Least squares v = T c + b over labelled positions (at least one of each of the six).
 /// `misalignment` false: T diagonal (2 unknowns per axis); true: T full (4 per axis).
-Expected<AffineModel> fit_accel_six_position(const std::vector<AccelPosition>& positions,
-                                             double g_mps2, bool misalignment);
+host::Expected<AffineModel> fit_accel_six_position(const std::vector<AccelPosition>& positions,
+                                                   double g_mps2, bool misalignment);
 
 // -------------------------------------------------------------------------------------------
 // Magnetometer.
@@ -89,8 +89,8 @@ struct EllipsoidFitConfig {
 
 /// Ellipsoid fit of magnetometer codes (a rotation sweep). Errors: too few points, points that
 /// do not span an ellipsoid (a flat sweep), a non-positive-definite solution.
-Expected<AffineModel> fit_mag_ellipsoid(const std::vector<Vector3>& mag_codes,
-                                        const EllipsoidFitConfig& config = {});
+host::Expected<AffineModel> fit_mag_ellipsoid(const std::vector<Vector3>& mag_codes,
+                                              const EllipsoidFitConfig& config = {});
 
 // -------------------------------------------------------------------------------------------
 // Into the calibration file.
@@ -103,8 +103,8 @@ struct PaperSplit {
   std::array<std::uint16_t, 3> min{};
   AffineCorrection correction{};
 };
-Expected<PaperSplit> to_paper_and_correction(const AffineModel& model, double reference,
-                                             Sensor sensor,
-                                             const std::array<std::array<int, 3>, 3>& mounting);
+host::Expected<PaperSplit> to_paper_and_correction(
+    const AffineModel& model, double reference, Sensor sensor,
+    const std::array<std::array<int, 3>, 3>& mounting);
 
 }  // namespace ahrs::cal

@@ -37,7 +37,7 @@
 #include <string_view>
 #include <vector>
 
-#include "ahrs/status.hpp"
+#include "ahrs/host/expected.hpp"
 
 namespace ahrs::eval {
 
@@ -63,11 +63,11 @@ struct ImuCsvStats {
 /// Streaming reader. Typical use:
 ///
 ///   ImuCsvReader r;
-///   if (!r.open(path).ok()) die(r.error());
+///   if (auto s = r.open(path); !s) die(s.message());
 ///   ImuCsvRow row;
 ///   while (true) {
-///     Result<bool> got = r.next(row);
-///     if (!got) die(r.error());
+///     host::Expected<bool> got = r.next(row);
+///     if (!got) die(got.message());
 ///     if (!*got) break;  // end of file
 ///     use(row);
 ///   }
@@ -82,30 +82,29 @@ class ImuCsvReader {
 
   /// Opens `path` and reads its header. `extra_columns` are further columns the caller wants
   /// (e.g. "qw", "valid"); each must exist, and their values land in ImuCsvRow::extra in this
-  /// order. Non-ok status: see error().
-  Status open(const std::string& path, const std::vector<std::string>& extra_columns = {});
+  /// order. Errors: "FILE:LINE: what".
+  host::Expected<void> open(const std::string& path,
+                            const std::vector<std::string>& extra_columns = {});
 
-  /// Reads the next row into `row`. true: a row; false: end of file; non-ok: see error().
-  Result<bool> next(ImuCsvRow& row);
+  /// Reads the next row into `row`. true: a row; false: end of file; an error: "FILE:LINE: what".
+  host::Expected<bool> next(ImuCsvRow& row);
 
   /// True when the header has mx, my, mz.
   [[nodiscard]] bool file_has_mag() const { return has_mag_columns_; }
   /// The header's column names, in file order.
   [[nodiscard]] const std::vector<std::string>& columns() const { return names_; }
-  /// "FILE:LINE: what" for the last failure; empty when there was none.
-  [[nodiscard]] const std::string& error() const { return error_; }
   [[nodiscard]] const ImuCsvStats& stats() const { return stats_; }
 
  private:
-  Status fail(std::size_t line, const std::string& what);
+  /// "FILE:LINE: what" (line 0: no line), kInvalidArgument.
+  [[nodiscard]] host::Error fail(std::size_t line, const std::string& what) const;
   /// Next line (without end-of-line) into line_view_; false at end of file or on read error.
   bool read_line();
-  Status read_header(const std::vector<std::string>& extra_columns);
+  host::Expected<void> read_header(const std::vector<std::string>& extra_columns);
 
   struct Stream;
   std::unique_ptr<Stream> stream_;
   std::string path_;
-  std::string error_;
   std::vector<std::string> names_;
   /// For each file column: -1 = ignored, 0..9 = t ax ay az gx gy gz mx my mz, 10+ = extra.
   std::vector<int> role_;
@@ -125,9 +124,9 @@ struct ImuCsvFile {
   ImuCsvStats stats;
   bool has_mag = false;
 };
-/// Non-ok status: `error` holds "FILE:LINE: what".
-Status read_imu_csv(const std::string& path, ImuCsvFile& out, std::string& error,
-                    const std::vector<std::string>& extra_columns = {});
+/// The whole file; errors: "FILE:LINE: what".
+host::Expected<ImuCsvFile> read_imu_csv(const std::string& path,
+                                        const std::vector<std::string>& extra_columns = {});
 
 /// Writes IMU CSV files (header t,ax,ay,az,gx,gy,gz[,mx,my,mz]); ".gz" names are compressed.
 class ImuCsvWriter {
@@ -137,20 +136,18 @@ class ImuCsvWriter {
   ImuCsvWriter(const ImuCsvWriter&) = delete;
   ImuCsvWriter& operator=(const ImuCsvWriter&) = delete;
 
-  /// Creates `path` and writes the header.
-  Status open(const std::string& path, bool with_mag);
+  /// Creates `path` and writes the header. Errors name the path.
+  host::Expected<void> open(const std::string& path, bool with_mag);
   /// Appends one row (mag ignored when opened without mag). Non-finite values are written "nan".
-  Status write(const ImuCsvRow& row);
+  host::Expected<void> write(const ImuCsvRow& row);
   /// Flushes and closes; also done by the destructor (which cannot report errors).
-  Status close();
-  [[nodiscard]] const std::string& error() const { return error_; }
+  host::Expected<void> close();
 
  private:
   struct Stream;
   std::unique_ptr<Stream> stream_;
   bool with_mag_ = false;
   std::string path_;
-  std::string error_;
 };
 
 /// Appends the shortest decimal form of `v` that reads back exactly ("nan", "inf", "-inf" for

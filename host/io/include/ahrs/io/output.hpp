@@ -1,5 +1,11 @@
 // Outputs of the host program: CSV or JSON lines on a stream or file, UDP datagrams, a callback.
 //
+// Each output format is one struct below (CsvFormat, JsonlFormat, BinaryFormat) with its name,
+// its header and how it writes a record; OutputFormat (--out, output.format) and UdpFormat
+// (--udp, output.udp_format) list the formats each output takes. Everything else (the names the
+// command line and the configuration file accept, the help, the docs) is derived from those two
+// lists. To add a format: write its struct here (code in output.cpp) and add it to the list(s).
+//
 // CSV (header line first, then one row per AttitudeRecord; numbers locale independent):
 //   t,t_host,counter,qw,qx,qy,qz,roll,pitch,yaw,bias_x,bias_y,bias_z,att_std,lost,flags,form
 //   t, t_host: seconds since the epoch, 6 decimals; q: 9 decimals; angles deg, 6 decimals;
@@ -20,16 +26,17 @@
 #include <cstdint>
 #include <cstdio>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <variant>
+#include <vector>
 
+#include "ahrs/host/expected.hpp"
 #include "ahrs/io/attitude.hpp"
-#include "ahrs/status.hpp"
 
 namespace ahrs::io {
-
-enum class OutputFormat : std::uint8_t { kCsv, kJsonl };
-enum class UdpFormat : std::uint8_t { kBinary, kJsonl };
 
 /// The CSV header line (with "\n").
 std::string_view csv_header();
@@ -54,6 +61,69 @@ inline constexpr std::size_t kUdpDatagramBytes = 112;
 void encode_udp_datagram(const AttitudeRecord& r, std::uint32_t sequence,
                          std::array<unsigned char, kUdpDatagramBytes>& out);
 
+// ---- The formats. Each: kName; header(), written once before the first record of a stream;
+// append(record, sequence, out), one record (a line, or a whole datagram). `sequence` counts the
+// records of the output from 0.
+
+struct CsvFormat {
+  static constexpr std::string_view kName = "csv";
+  static std::string_view header() { return csv_header(); }
+  static void append(const AttitudeRecord& r, std::uint32_t /*sequence*/, std::string& out) {
+    append_csv(r, out);
+  }
+  friend bool operator==(CsvFormat, CsvFormat) { return true; }
+};
+
+struct JsonlFormat {
+  static constexpr std::string_view kName = "jsonl";
+  static std::string_view header() { return {}; }
+  static void append(const AttitudeRecord& r, std::uint32_t /*sequence*/, std::string& out) {
+    append_jsonl(r, out);
+  }
+  friend bool operator==(JsonlFormat, JsonlFormat) { return true; }
+};
+
+struct BinaryFormat {
+  static constexpr std::string_view kName = "binary";
+  static std::string_view header() { return {}; }
+  static void append(const AttitudeRecord& r, std::uint32_t sequence, std::string& out);
+  friend bool operator==(BinaryFormat, BinaryFormat) { return true; }
+};
+
+/// Formats of the record stream (file or stdout); the first is the default.
+using OutputFormat = std::variant<CsvFormat, JsonlFormat>;
+/// Formats of the UDP datagrams; the first is the default.
+using UdpFormat = std::variant<BinaryFormat, JsonlFormat>;
+
+/// The names of a format list, in order ({"csv", "jsonl"} for OutputFormat).
+template <typename Formats>
+std::vector<std::string_view> format_names() {
+  return []<std::size_t... I>(std::index_sequence<I...>) {
+    return std::vector<std::string_view>{std::variant_alternative_t<I, Formats>::kName...};
+  }
+  (std::make_index_sequence<std::variant_size_v<Formats>>{});
+}
+
+/// The format of a list with this name, if there is one.
+template <typename Formats>
+std::optional<Formats> format_by_name(std::string_view name) {
+  std::optional<Formats> out;
+  [&]<std::size_t... I>(std::index_sequence<I...>) {
+    ((std::variant_alternative_t<I, Formats>::kName == name
+          ? (void)out.emplace(std::in_place_index<I>)
+          : (void)0),
+     ...);
+  }
+  (std::make_index_sequence<std::variant_size_v<Formats>>{});
+  return out;
+}
+
+/// The name of the format a list holds.
+template <typename Formats>
+std::string_view format_name(const Formats& f) {
+  return std::visit([](auto x) { return decltype(x)::kName; }, f);
+}
+
 /// CSV or JSON lines to a file or stdout ("-").
 class RecordWriter {
  public:
@@ -63,25 +133,25 @@ class RecordWriter {
   RecordWriter& operator=(const RecordWriter&) = delete;
 
   /// `line_buffered`: flush after every record (live runs); false: flush at close (replay).
-  Status open(const std::string& path, OutputFormat format, bool line_buffered);
-  Status write(const AttitudeRecord& r);
+  /// Errors name the path: kUnavailable (cannot create), kDataLoss (the header not written).
+  host::Expected<void> open(const std::string& path, OutputFormat format, bool line_buffered);
+  /// kDataLoss when the record could not be written (the message names the path).
+  host::Expected<void> write(const AttitudeRecord& r);
   void close();
   [[nodiscard]] bool is_open() const { return f_ != nullptr; }
-  [[nodiscard]] const std::string& error_text() const { return error_; }
 
  private:
   std::FILE* f_ = nullptr;
   bool owned_ = false;
   bool line_buffered_ = true;
-  OutputFormat format_ = OutputFormat::kCsv;
+  OutputFormat format_{};
+  std::uint32_t sequence_ = 0;
   std::string path_;
   std::string line_;
-  std::string error_;
 };
 
 /// Parses "HOST:PORT", ":PORT" or "PORT" (host defaults to 127.0.0.1; numeric IPv4 or a name).
-/// Returns false with a message in `error`.
-bool parse_udp_target(std::string_view text, sockaddr_in& out, std::string& error);
+host::Expected<sockaddr_in> parse_udp_target(std::string_view text);
 
 /// Sends one datagram per record. Send errors (no listener: ECONNREFUSED) are counted, not fatal.
 class UdpSender {
@@ -91,23 +161,22 @@ class UdpSender {
   UdpSender(const UdpSender&) = delete;
   UdpSender& operator=(const UdpSender&) = delete;
 
-  Status open(std::string_view target, UdpFormat format);
+  /// Errors: a bad target (kInvalidArgument), no socket (kUnavailable).
+  host::Expected<void> open(std::string_view target, UdpFormat format);
   void send(const AttitudeRecord& r);
   void close();
   [[nodiscard]] bool is_open() const { return fd_ >= 0; }
   [[nodiscard]] std::uint64_t sent() const { return sent_; }
   [[nodiscard]] std::uint64_t errors() const { return errors_; }
-  [[nodiscard]] const std::string& error_text() const { return error_; }
 
  private:
   int fd_ = -1;
-  UdpFormat format_ = UdpFormat::kBinary;
+  UdpFormat format_{};
   sockaddr_in addr_{};
   std::uint32_t seq_ = 0;
   std::uint64_t sent_ = 0;
   std::uint64_t errors_ = 0;
   std::string line_;
-  std::string error_;
 };
 
 /// All outputs of a session. Concrete (no virtual call per record).
@@ -119,9 +188,11 @@ struct Outputs {
   std::string last_error;
 
   void emit(const AttitudeRecord& r) {
-    if (writer != nullptr && !writer->write(r).ok()) {
-      ++write_errors;
-      last_error = writer->error_text();
+    if (writer != nullptr) {
+      if (auto s = writer->write(r); !s) {
+        ++write_errors;
+        last_error = s.message();
+      }
     }
     if (udp != nullptr) udp->send(r);
     if (callback) callback(r);

@@ -33,7 +33,7 @@
 #include <string_view>
 #include <vector>
 
-#include "ahrs/status.hpp"
+#include "ahrs/host/expected.hpp"
 
 namespace ahrs::io {
 
@@ -73,23 +73,25 @@ class RawLogWriter {
   RawLogWriter(const RawLogWriter&) = delete;
   RawLogWriter& operator=(const RawLogWriter&) = delete;
 
-  /// Creates (truncates) `path` and writes the header line with `source_note`.
-  Status open(const std::string& path, std::string_view source_note);
+  /// Creates (truncates) `path` and writes the header line with `source_note`. Errors name the
+  /// path: kUnavailable (cannot create), kDataLoss (write failed).
+  host::Expected<void> open(const std::string& path, std::string_view source_note);
   /// Appends one received chunk.
-  Status write(std::int64_t t_us, std::span<const char> bytes);
+  host::Expected<void> write(std::int64_t t_us, std::span<const char> bytes);
   /// Appends a "#link-down" line (newlines in `text` become spaces).
-  Status write_link_down(std::int64_t t_us, std::string_view text);
-  Status flush();
+  host::Expected<void> write_link_down(std::int64_t t_us, std::string_view text);
+  host::Expected<void> flush();
   void close();
   [[nodiscard]] bool is_open() const { return f_ != nullptr; }
-  [[nodiscard]] const std::string& error_text() const { return error_; }
   [[nodiscard]] std::uint64_t bytes_logged() const { return bytes_; }
 
  private:
+  /// Writes line_ in one fwrite.
+  host::Expected<void> put_line();
+
   std::FILE* f_ = nullptr;
   std::string path_;
   std::string line_;
-  std::string error_;
   std::uint64_t bytes_ = 0;
 };
 

@@ -5,14 +5,13 @@
 //   ahrs::io::SessionConfig cfg;
 //   cfg.input = ahrs::io::InputKind::kSerial;
 //   cfg.device = "/dev/ttyUSB0";
-//   std::string error;
-//   auto cal = ahrs::cal::HostCalibration::load("calibration.toml");   // Expected<>
-//   if (!cal) { fprintf(stderr, "%s\n", cal.error().c_str()); return 1; }
+//   auto cal = ahrs::cal::HostCalibration::load("calibration.toml");   // host::Expected<>
+//   if (!cal) { fprintf(stderr, "%s\n", cal.message().c_str()); return 1; }
 //   cfg.pipeline.calibration = *cal;
-//   auto session = ahrs::io::Session::open(cfg, error);
-//   if (!session) { fprintf(stderr, "%s\n", error.c_str()); return 1; }
-//   session->set_callback([](const ahrs::io::AttitudeRecord& r) { autopilot.feed(r); });
-//   while (!stop) session->step(50);          // in the AHRS thread; returns within ~50 ms
+//   auto session = ahrs::io::Session::open(cfg);                      // host::Expected<>
+//   if (!session) { fprintf(stderr, "%s\n", session.message().c_str()); return 1; }
+//   (*session)->set_callback([](const ahrs::io::AttitudeRecord& r) { autopilot.feed(r); });
+//   while (!stop) (*session)->step(50);     // in the AHRS thread; returns within ~50 ms
 //
 // host/io/examples/embed_example.cpp is a complete program. Everything runs on the caller's
 // thread; the callback is called from step().
@@ -43,11 +42,11 @@ struct SessionConfig {
   bool wait_for_device = false;  ///< start even when the device/interface is not there yet
   LogOptions log;                ///< replay pacing
   PipelineConfig pipeline;
-  std::string out_path;  ///< "-" stdout, a file, or "" (no record output)
-  OutputFormat out_format = OutputFormat::kCsv;
-  bool line_buffered = true;  ///< flush the output after every record (live)
-  std::string udp_target;     ///< "" none; "HOST:PORT" / ":PORT" / "PORT"
-  UdpFormat udp_format = UdpFormat::kBinary;
+  std::string out_path;            ///< "-" stdout, a file, or "" (no record output)
+  OutputFormat out_format{};       ///< the first of OutputFormat: csv
+  bool line_buffered = true;       ///< flush the output after every record (live)
+  std::string udp_target;          ///< "" none; "HOST:PORT" / ":PORT" / "PORT"
+  UdpFormat udp_format{};          ///< the first of UdpFormat: binary
   std::string record_path;         ///< "" none: raw log (serial) or candump log (CAN)
   double status_interval_s = 5.0;  ///< status line period on stderr (<= 0: never)
   double duration_s = 0.0;         ///< run() stops after this long (<= 0: until the end / stopped)
@@ -61,8 +60,8 @@ struct SessionStats {
 
 class Session final : private ChunkHandler {
  public:
-  /// Opens the source, outputs and recording. nullptr with a message in `error`.
-  static std::unique_ptr<Session> open(const SessionConfig& config, std::string& error);
+  /// Opens the source, outputs and recording. Errors name the device or file.
+  static host::Expected<std::unique_ptr<Session>> open(const SessionConfig& config);
   ~Session();
 
   /// Called for every record (from step()).
@@ -70,14 +69,14 @@ class Session final : private ChunkHandler {
   /// Messages (link events, start-up, warnings); default: "ahrs: <message>" on stderr.
   void set_log(std::function<void(std::string_view)> log);
 
-  /// One iteration: waits at most `timeout_ms` for input and processes it. kOutOfRange: the
-  /// input (a log) has ended; other non-ok: fatal (error_text()).
-  Status step(std::uint32_t timeout_ms);
+  /// One iteration: waits at most `timeout_ms` for input and processes it. An error with
+  /// kOutOfRange: the input (a log) has ended; any other error: fatal (its message says why).
+  host::Expected<void> step(std::uint32_t timeout_ms);
 
   /// Runs until the log ends, duration_s elapses or *stop becomes non-zero, printing the status
-  /// line every status_interval_s and, when `progress`, a progress bar for logs. Returns ok at
-  /// a normal end; errors in error_text().
-  Status run(const volatile std::sig_atomic_t* stop, bool progress);
+  /// line every status_interval_s and, when `progress`, a progress bar for logs. Ok at a normal
+  /// end; else the fatal input error.
+  host::Expected<void> run(const volatile std::sig_atomic_t* stop, bool progress);
 
   /// Flushes and closes outputs and the recording; counts incomplete CAN sets.
   void finish();
@@ -89,11 +88,14 @@ class Session final : private ChunkHandler {
 
   [[nodiscard]] const Pipeline& pipeline() const { return pipeline_; }
   [[nodiscard]] const FrameSource& source() const { return *source_; }
-  [[nodiscard]] const std::string& error_text() const { return error_; }
   [[nodiscard]] std::uint64_t recorded_items() const { return recorded_; }
 
  private:
   Session(const SessionConfig& config, Pipeline pipeline, std::unique_ptr<FrameSource> source);
+  /// Opens the configured source.
+  static host::Expected<std::unique_ptr<FrameSource>> open_source(const SessionConfig& config);
+  /// Opens the record file, the UDP target and the recording.
+  host::Expected<void> open_outputs();
   void on_bytes(std::int64_t t_us, std::span<const char> bytes) override;
   void on_can(std::int64_t t_us, const hal::CanFrame& frame, bool error_frame,
               std::string_view interface) override;
@@ -113,7 +115,6 @@ class Session final : private ChunkHandler {
   std::uint64_t recorded_ = 0;
   std::uint64_t record_errors_ = 0;
   std::function<void(std::string_view)> log_;
-  std::string error_;
   std::string last_event_;
   // Status line rate.
   std::int64_t start_us_ = 0;

@@ -25,7 +25,7 @@
 #include <string_view>
 
 #include "ahrs/hal/can.hpp"
-#include "ahrs/status.hpp"
+#include "ahrs/host/expected.hpp"
 
 namespace ahrs::io {
 
@@ -65,31 +65,32 @@ std::string_view to_string(SourceKind k);
 class FrameSource {
  public:
   virtual ~FrameSource() = default;
-  /// Waits at most `timeout_ms` and delivers what arrived. kOk; kOutOfRange at the end of a
-  /// log; anything else is fatal (error_text()).
-  virtual Status poll(ChunkHandler& handler, std::uint32_t timeout_ms) = 0;
+  /// Waits at most `timeout_ms` and delivers what arrived. Ok; an error with kOutOfRange at the
+  /// end of a log; any other error is fatal (its message says why).
+  virtual host::Expected<void> poll(ChunkHandler& handler, std::uint32_t timeout_ms) = 0;
   [[nodiscard]] virtual SourceKind kind() const = 0;
   /// e.g. "serial /dev/ttyUSB0 @ 115200", "can vcan0", "raw log flight.log".
   [[nodiscard]] virtual std::string describe() const = 0;
   /// Logs: fraction read (0..1); live sources: -1.
   [[nodiscard]] virtual double progress() const { return -1.0; }
   [[nodiscard]] const LinkStats& link() const { return link_; }
-  [[nodiscard]] const std::string& error_text() const { return error_; }
 
  protected:
   LinkStats link_;
-  std::string error_;
 };
 
+/// The error a log source returns at its end (code kOutOfRange).
+host::Error end_of_input();
+
 /// Opens a serial port. A missing device at start is an error unless `wait` (then the source
-/// starts down and retries). Errors in `error`.
-std::unique_ptr<FrameSource> open_serial_source(const std::string& path, std::uint32_t baud,
-                                                bool wait, std::string& error);
+/// starts down and retries); the message names the device.
+host::Expected<std::unique_ptr<FrameSource>> open_serial_source(const std::string& path,
+                                                                std::uint32_t baud, bool wait);
 
 /// Opens a SocketCAN interface with filters for IDs base .. base + 5. A missing interface is an
 /// error unless `wait`.
-std::unique_ptr<FrameSource> open_can_source(const std::string& interface, std::uint16_t base_id,
-                                             bool wait, std::string& error);
+host::Expected<std::unique_ptr<FrameSource>> open_can_source(const std::string& interface,
+                                                             std::uint16_t base_id, bool wait);
 
 /// Options of a log source.
 struct LogOptions {
@@ -98,9 +99,9 @@ struct LogOptions {
   std::string candump_interface;  ///< candump logs: only this interface ("" = all)
 };
 
-/// Opens a recorded log (format auto-detected). Errors (missing file, unreadable) in `error`.
-std::unique_ptr<FrameSource> open_log_source(const std::string& path, const LogOptions& options,
-                                             std::string& error);
+/// Opens a recorded log (format auto-detected). Errors (missing file, unreadable) name the path.
+host::Expected<std::unique_ptr<FrameSource>> open_log_source(const std::string& path,
+                                                             const LogOptions& options);
 
 /// CLOCK_REALTIME now, microseconds since the epoch.
 std::int64_t realtime_now_us();

@@ -289,8 +289,8 @@ noise_dps_per_sqrt_hz = 0
 matrix = [[0, 1, 0], [1, 0, 0], [0, 0, -1]]
 )");
   board::SimOptions opt;
-  std::string err;
-  ASSERT_TRUE(board::load_scenario_file(path, opt, err).ok()) << err;
+  const auto loaded = board::load_scenario_file(path, opt);
+  ASSERT_TRUE(loaded.ok()) << loaded.error();
   EXPECT_EQ(opt.scenario.kind, sim::ScenarioKind::kTurn);
   EXPECT_EQ(opt.scenario.seed, 42u);
   EXPECT_EQ(opt.scenario.turn_rate_dps, -20);
@@ -318,10 +318,9 @@ TEST(ScenarioFile, ErrorsNameTheProblem) {
   for (const auto& c : cases) {
     const std::string path = write_temp("bad.toml", c.text);
     board::SimOptions opt;
-    std::string err;
-    EXPECT_EQ(board::load_scenario_file(path, opt, err), Status(StatusCode::kInvalidArgument))
-        << c.text;
-    EXPECT_NE(err.find(c.needle), std::string::npos) << err;
+    const auto r = board::load_scenario_file(path, opt);
+    EXPECT_EQ(r.status(), Status(StatusCode::kInvalidArgument)) << c.text;
+    EXPECT_NE(r.message().find(c.needle), std::string::npos) << r.error();
     std::remove(path.c_str());
   }
 }
