@@ -27,10 +27,7 @@ struct EstimateOptions {
   bool quiet = false;
 };
 
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::fprintf(stderr, "ahrs estimate: error: %s\n", message.c_str());
-  throw CLI::RuntimeError(code);
-}
+constexpr Failure fail{"estimate"};
 
 void run_estimate(const EstimateOptions& o) {
   eval::NavFrame frame{};
@@ -39,21 +36,14 @@ void run_estimate(const EstimateOptions& o) {
   }
   est::FilterConfig cfg;
   cfg.declination_rad = o.declination_deg * std::numbers::pi / 180.0;
+  require_filter_name(fail, "--filter", o.filter);
   std::optional<est::AnyFilter> filter = est::AnyFilter::make(o.filter, cfg);
-  if (!filter) {
-    std::string names;
-    for (std::string_view n : est::AnyFilter::names()) {
-      names += names.empty() ? "" : ", ";
-      names += n;
-    }
-    fail(2, "--filter: unknown filter '" + o.filter + "' (valid: " + names + ")");
-  }
 
   eval::ImuCsvReader reader;
-  if (auto s = reader.open(o.imu_csv); !s) fail(1, s.message());
+  if (auto s = reader.open(o.imu_csv); !s) fail(1, s.error());
   // Open the output only once the input header is good, so a bad input leaves no file behind.
   eval::AttitudeCsvWriter writer;
-  if (!writer.open(o.out).ok()) fail(3, writer.error());
+  if (auto s = writer.open(o.out); !s) fail(3, s.error());
 
   eval::FilterRunner runner(std::move(*filter), frame);
   eval::ImuCsvRow row;
@@ -62,12 +52,12 @@ void run_estimate(const EstimateOptions& o) {
     if (!got) {
       (void)writer.close();
       if (o.out != "-") std::remove(o.out.c_str());  // no half-written output for a bad input
-      fail(1, got.message());
+      fail(1, got.error());
     }
     if (!*got) break;
-    if (!writer.write(runner.step(row)).ok()) fail(3, writer.error());
+    if (auto s = writer.write(runner.step(row)); !s) fail(3, s.error());
   }
-  if (!writer.close().ok()) fail(3, writer.error());
+  if (auto s = writer.close(); !s) fail(3, s.error());
 
   if (!o.quiet) {
     const eval::RunStats& s = runner.stats();

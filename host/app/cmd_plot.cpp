@@ -86,11 +86,7 @@ void run_plot(const PlotOptions& o) {
     fail(2, "--frame: '" + o.frame + "' is not ned or enu");
   std::vector<std::string> filters = o.filters;
   if (filters.empty()) filters = {"gyro", std::string(est::AnyFilter::kDefaultName)};
-  for (const std::string& f : filters) {
-    if (!est::AnyFilter::make(f)) {
-      fail(2, "--filter: " + host::unknown_name_message("filter", f, est::AnyFilter::names()));
-    }
-  }
+  for (const std::string& f : filters) require_filter_name(fail, "--filter", f);
   const std::string script = find_script(o.script);
 
   const auto data = eval::read_imu_csv(o.imu_csv);
@@ -122,11 +118,11 @@ void run_plot(const PlotOptions& o) {
     eval::FilterRunner runner(*est::AnyFilter::make(f), frame);
     const std::string path = (dir / (f + ".csv")).string();
     eval::AttitudeCsvWriter w;
-    if (!w.open(path).ok()) fail(3, w.error());
+    if (auto s = w.open(path); !s) fail(3, s.error());
     for (const eval::ImuCsvRow& row : data->rows) {
-      if (!w.write(runner.step(row)).ok()) fail(3, w.error());
+      if (auto s = w.write(runner.step(row)); !s) fail(3, s.error());
     }
-    if (!w.close().ok()) fail(3, w.error());
+    if (auto s = w.close(); !s) fail(3, s.error());
     argv.push_back(path + "=" + f);
   }
   const int rc = run_process(argv);

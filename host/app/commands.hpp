@@ -5,9 +5,14 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
+#include <span>
+#include <string>
 #include <string_view>
+#include <vector>
 
+#include "ahrs/est/filters.hpp"
 #include "ahrs/host/expected.hpp"
 
 namespace ahrs::app {
@@ -30,6 +35,17 @@ class Failure {
  private:
   const char* command_;
 };
+
+/// The one check of a filter name given on the command line: unless `name` is a filter (or one
+/// of `extra`, e.g. "all"), fails with exit code 2 and
+/// "FLAG: unknown filter 'NAME' (valid: [extra, ]mekf, paper, gyro)".
+inline void require_filter_name(const Failure& fail, std::string_view flag, std::string_view name,
+                                std::span<const std::string_view> extra = {}) {
+  std::vector<std::string_view> valid(extra.begin(), extra.end());
+  for (std::string_view n : est::AnyFilter::names()) valid.push_back(n);
+  if (std::find(valid.begin(), valid.end(), name) != valid.end()) return;
+  fail(2, std::string(flag) + ": " + host::unknown_name_message("filter", name, valid));
+}
 
 void add_version_command(CLI::App& app);
 void add_run_command(CLI::App& app);

@@ -29,16 +29,15 @@ bool ends_with(std::string_view s, std::string_view suffix) {
 
 std::span<const PublishedResult> published_results() { return kPublished; }
 
-Status list_broad_trials(const std::string& dir, std::vector<std::string>& paths,
-                         std::string& error) {
+host::Expected<std::vector<std::string>> list_broad_trials(const std::string& dir) {
   namespace fs = std::filesystem;
-  paths.clear();
   std::error_code ec;
   fs::directory_iterator it(dir, ec);
   if (ec) {
-    error = dir + ": cannot read directory: " + ec.message();
-    return StatusCode::kNotFound;
+    return host::Error::at(StatusCode::kNotFound, dir, 0, "",
+                           "cannot read directory: " + ec.message());
   }
+  std::vector<std::string> paths;
   for (const fs::directory_entry& e : it) {
     const std::string name = e.path().filename().string();
     if (e.is_regular_file(ec) && (ends_with(name, ".csv.gz") || ends_with(name, ".csv"))) {
@@ -47,13 +46,13 @@ Status list_broad_trials(const std::string& dir, std::vector<std::string>& paths
   }
   std::sort(paths.begin(), paths.end());
   if (paths.empty()) {
-    error = dir + ": no trial files (*.csv.gz, *.csv)";
-    return StatusCode::kNotFound;
+    return host::Error::at(StatusCode::kNotFound, dir, 0, "", "no trial files (*.csv.gz, *.csv)");
   }
-  return Status::Ok();
+  return paths;
 }
 
-Status load_broad_trial(const std::string& path, BroadTrial& out, std::string& error) {
+host::Expected<BroadTrial> load_broad_trial(const std::string& path) {
+  BroadTrial out;
   out.path = path;
   std::string name = std::filesystem::path(path).filename().string();
   for (std::string_view suffix : {".csv.gz", ".csv"}) {
@@ -64,21 +63,21 @@ Status load_broad_trial(const std::string& path, BroadTrial& out, std::string& e
   }
   out.name = name;
   auto data = read_imu_csv(path, {"qw", "qx", "qy", "qz", "valid"});
-  if (!data) {
-    error = data.message();
-    return data.status();
-  }
+  if (!data) return data.error();
   out.data = std::move(*data);
-  return Status::Ok();
+  return out;
 }
 
-Status score_trial(const BroadTrial& trial, std::string_view filter_name,
-                   const est::FilterConfig& cfg, TrialScore& out) {
+host::Expected<TrialScore> score_trial(const BroadTrial& trial, std::string_view filter_name,
+                                       const est::FilterConfig& cfg) {
   std::optional<est::AnyFilter> filter = est::AnyFilter::make(filter_name, cfg);
-  if (!filter) return StatusCode::kNotFound;
+  if (!filter) {
+    return host::Error{StatusCode::kNotFound,
+                       host::unknown_name_message("filter", filter_name, est::AnyFilter::names())};
+  }
   FilterRunner runner(std::move(*filter), NavFrame::kEnu);
   RmseAccumulator acc;
-  out = {};
+  TrialScore out;
   out.trial = trial.name;
   out.filter = std::string(filter_name);
   for (const ImuCsvRow& row : trial.data.rows) {
@@ -94,7 +93,7 @@ Status score_trial(const BroadTrial& trial, std::string_view filter_name,
   }
   out.rows = runner.stats().rows;
   out.rmse = acc.result();
-  return Status::Ok();
+  return out;
 }
 
 RmseDeg mean_rmse(std::span<const TrialScore> scores) {

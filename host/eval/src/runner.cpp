@@ -133,9 +133,13 @@ void AttitudeCsvWriter::format(const AttitudeRow& r, std::string& out) {
   }
 }
 
-Status AttitudeCsvWriter::open(const std::string& path) {
+host::Error AttitudeCsvWriter::write_failed() const {
+  const std::string why = std::string("write failed: ") + std::strerror(errno);
+  return host::Error::at(StatusCode::kUnavailable, is_stdout_ ? "stdout" : path_, 0, "", why);
+}
+
+host::Expected<void> AttitudeCsvWriter::open(const std::string& path) {
   path_ = path;
-  error_.clear();
   if (path == "-") {
     file_ = stdout;
     is_stdout_ = true;
@@ -143,47 +147,35 @@ Status AttitudeCsvWriter::open(const std::string& path) {
     file_ = std::fopen(path.c_str(), "wb");
     is_stdout_ = false;
     if (file_ == nullptr) {
-      error_ = path + ": cannot create: " + std::strerror(errno);
-      return StatusCode::kUnavailable;
+      return host::Error::at(StatusCode::kUnavailable, path, 0, "",
+                             std::string("cannot create: ") + std::strerror(errno));
     }
     std::setvbuf(file_, nullptr, _IOFBF, 1 << 16);
   }
   line_ = header();
   line_ += '\n';
-  if (std::fwrite(line_.data(), 1, line_.size(), file_) != line_.size()) {
-    error_ = path + ": write failed: " + std::strerror(errno);
-    return StatusCode::kUnavailable;
-  }
-  return Status::Ok();
+  if (std::fwrite(line_.data(), 1, line_.size(), file_) != line_.size()) return write_failed();
+  return {};
 }
 
-Status AttitudeCsvWriter::write(const AttitudeRow& row) {
+host::Expected<void> AttitudeCsvWriter::write(const AttitudeRow& row) {
   if (file_ == nullptr) {
-    error_ = path_ + ": not open";
-    return StatusCode::kFailedPrecondition;
+    return host::Error::at(StatusCode::kFailedPrecondition, path_, 0, "", "not open");
   }
   line_.clear();
   format(row, line_);
   line_ += '\n';
-  if (std::fwrite(line_.data(), 1, line_.size(), file_) != line_.size()) {
-    error_ =
-        (is_stdout_ ? std::string("stdout") : path_) + ": write failed: " + std::strerror(errno);
-    return StatusCode::kUnavailable;
-  }
-  return Status::Ok();
+  if (std::fwrite(line_.data(), 1, line_.size(), file_) != line_.size()) return write_failed();
+  return {};
 }
 
-Status AttitudeCsvWriter::close() {
-  if (file_ == nullptr) return Status::Ok();
+host::Expected<void> AttitudeCsvWriter::close() {
+  if (file_ == nullptr) return {};
   bool ok = std::fflush(file_) == 0;
   if (!is_stdout_) ok = (std::fclose(file_) == 0) && ok;
   file_ = nullptr;
-  if (!ok) {
-    error_ =
-        (is_stdout_ ? std::string("stdout") : path_) + ": write failed: " + std::strerror(errno);
-    return StatusCode::kUnavailable;
-  }
-  return Status::Ok();
+  if (!ok) return write_failed();
+  return {};
 }
 
 }  // namespace ahrs::eval

@@ -8,6 +8,10 @@
 #include "ahrs/est/filter_params.hpp"
 #include "ahrs/est/filters.hpp"
 
+// The table's entries are designated initializers that name only what an option has; every
+// member of RunOption has a default. GCC 12 still warns about each member left out.
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+
 namespace ahrs::io {
 namespace {
 

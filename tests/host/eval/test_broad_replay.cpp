@@ -62,9 +62,9 @@ TEST_P(BroadReplay, MatchesCommittedOutput) {
   if (!fs::exists(trial_path())) {
     GTEST_SKIP() << "BROAD data not present at " << trial_path();
   }
-  BroadTrial trial;
-  std::string error;
-  ASSERT_TRUE(load_broad_trial(trial_path().string(), trial, error).ok()) << error;
+  host::Expected<BroadTrial> loaded = load_broad_trial(trial_path().string());
+  ASSERT_TRUE(loaded.ok()) << loaded.message();
+  const BroadTrial& trial = *loaded;
 
   // Recompute: the filter over the whole trial, ENU, keep every kEvery-th row.
   std::optional<est::AnyFilter> f = est::AnyFilter::make(filter);
@@ -77,8 +77,9 @@ TEST_P(BroadReplay, MatchesCommittedOutput) {
     now.push_back({a.t_s, a.q.w(), a.q.x(), a.q.y(), a.q.z(), a.gyro_bias_radps.x(),
                    a.gyro_bias_radps.y(), a.gyro_bias_radps.z()});
   }
-  TrialScore score;
-  ASSERT_TRUE(score_trial(trial, filter, est::FilterConfig{}, score).ok());
+  host::Expected<TrialScore> scored = score_trial(trial, filter, est::FilterConfig{});
+  ASSERT_TRUE(scored.ok()) << scored.message();
+  const TrialScore& score = *scored;
 
   const fs::path committed = committed_path(filter);
   if (const char* update = std::getenv("AHRS_UPDATE_REPLAY"); update != nullptr && *update == '1') {

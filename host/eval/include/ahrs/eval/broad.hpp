@@ -12,7 +12,7 @@
 #include "ahrs/est/types.hpp"
 #include "ahrs/eval/broad_metric.hpp"
 #include "ahrs/eval/imu_csv.hpp"
-#include "ahrs/status.hpp"
+#include "ahrs/host/expected.hpp"
 
 namespace ahrs::eval {
 
@@ -33,13 +33,12 @@ struct BroadTrial {
   ImuCsvFile data;
 };
 
-/// The trial files in `dir` (*.csv.gz and *.csv), sorted by name. Non-ok when the directory
-/// cannot be read or holds none (error says why).
-Status list_broad_trials(const std::string& dir, std::vector<std::string>& paths,
-                         std::string& error);
+/// The trial files in `dir` (*.csv.gz and *.csv), sorted by name. kNotFound when the directory
+/// cannot be read or holds none ("DIR: cannot read directory: ...", "DIR: no trial files ...").
+host::Expected<std::vector<std::string>> list_broad_trials(const std::string& dir);
 
-/// Loads one trial (IMU columns and ground truth). `error` holds "FILE:LINE: what".
-Status load_broad_trial(const std::string& path, BroadTrial& out, std::string& error);
+/// Loads one trial (IMU columns and ground truth). Errors are read_imu_csv()'s, "FILE:LINE: what".
+host::Expected<BroadTrial> load_broad_trial(const std::string& path);
 
 /// Result of one filter on one trial.
 struct TrialScore {
@@ -52,9 +51,9 @@ struct TrialScore {
 };
 
 /// Runs filter `filter_name` (NED internally, converted to ENU) over `trial` and scores it.
-/// Non-ok for an unknown filter name.
-Status score_trial(const BroadTrial& trial, std::string_view filter_name,
-                   const est::FilterConfig& cfg, TrialScore& out);
+/// kNotFound for an unknown filter name ("unknown filter 'x' (valid: ...)").
+host::Expected<TrialScore> score_trial(const BroadTrial& trial, std::string_view filter_name,
+                                       const est::FilterConfig& cfg);
 
 /// Plain mean of the trials' RMSEs (BROAD's group figure). NaN when `scores` is empty.
 RmseDeg mean_rmse(std::span<const TrialScore> scores);

@@ -17,6 +17,7 @@
 
 #include "ahrs/est/filters.hpp"
 #include "ahrs/eval/imu_csv.hpp"
+#include "ahrs/host/expected.hpp"
 
 namespace ahrs::eval {
 
@@ -81,10 +82,11 @@ class AttitudeCsvWriter {
   AttitudeCsvWriter& operator=(const AttitudeCsvWriter&) = delete;
 
   /// "-" writes to stdout. Writes the header.
-  Status open(const std::string& path);
-  Status write(const AttitudeRow& row);
-  Status close();
-  [[nodiscard]] const std::string& error() const { return error_; }
+  /// Errors name the path ("stdout" for "-"): "PATH: cannot create: REASON" (kUnavailable),
+  /// "PATH: write failed: REASON" (kUnavailable), "PATH: not open" (kFailedPrecondition).
+  host::Expected<void> open(const std::string& path);
+  host::Expected<void> write(const AttitudeRow& row);
+  host::Expected<void> close();
 
   /// The header line, without newline.
   static const char* header();
@@ -96,7 +98,8 @@ class AttitudeCsvWriter {
   bool is_stdout_ = false;
   std::string path_;
   std::string line_;
-  std::string error_;
+
+  [[nodiscard]] host::Error write_failed() const;  // "PATH: write failed: strerror(errno)"
 };
 
 }  // namespace ahrs::eval

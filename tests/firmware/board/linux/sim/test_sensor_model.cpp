@@ -303,6 +303,15 @@ matrix = [[0, 1, 0], [1, 0, 0], [0, 0, -1]]
   std::remove(path.c_str());
 }
 
+// Loads `text` as the scenario file fw_sm_bad.toml.
+host::Expected<void> load_scenario_text(const char* text) {
+  const std::string path = write_temp("bad.toml", text);
+  board::SimOptions opt;
+  auto r = board::load_scenario_file(path, opt);
+  std::remove(path.c_str());
+  return r;
+}
+
 TEST(ScenarioFile, ErrorsNameTheProblem) {
   const struct {
     const char* text;
@@ -316,13 +325,22 @@ TEST(ScenarioFile, ErrorsNameTheProblem) {
       {"this is not toml\n", "fw_sm_bad.toml:1"},
   };
   for (const auto& c : cases) {
-    const std::string path = write_temp("bad.toml", c.text);
-    board::SimOptions opt;
-    const auto r = board::load_scenario_file(path, opt);
+    const auto r = load_scenario_text(c.text);
     EXPECT_EQ(r.status(), Status(StatusCode::kInvalidArgument)) << c.text;
     EXPECT_NE(r.message().find(c.needle), std::string::npos) << r.error();
-    std::remove(path.c_str());
   }
+}
+
+// A misspelt key is an error that names it (it was silently ignored before the one TOML reader).
+TEST(ScenarioFile, UnknownKeysAreErrors) {
+  const std::string top = load_scenario_text("sede = 4\n").message();
+  EXPECT_NE(top.find("fw_sm_bad.toml:1: sede: unknown key (known here: "), std::string::npos)
+      << top;
+  const std::string in_table = load_scenario_text("[turn]\nrate_dps = 5\nspeed = 1\n").message();
+  EXPECT_NE(in_table.find("fw_sm_bad.toml:3: turn.speed: unknown key"), std::string::npos)
+      << in_table;
+  const std::string sensor = load_scenario_text("[gyro]\nbias = [1, 2, 3]\n").message();
+  EXPECT_NE(sensor.find("fw_sm_bad.toml:2: gyro.bias: unknown key"), std::string::npos) << sensor;
 }
 
 }  // namespace
