@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <type_traits>
 
 namespace ahrs::host {
 namespace {
@@ -185,24 +186,26 @@ Expected<TomlTable> TomlTable::required_table(std::string_view name) const {
   return **t;
 }
 
-Expected<void> TomlTable::get(std::string_view name, std::string& out) const {
-  const toml::node* n = node(name);
+namespace {
+// A string or a boolean: the exact TOML type, else "expected WHAT, got TYPE".
+template <typename T>
+Expected<void> get_exact(const TomlTable& t, std::string_view name, T& out, const char* what) {
+  const toml::node* n = t.node(name);
   if (n == nullptr) return {};
-  if (const auto* s = n->as_string()) {
-    out = s->get();
+  if (auto v = n->value_exact<T>()) {
+    out = *v;
     return {};
   }
-  return error(name, "expected a string, got " + type_name(*n));
+  return t.error(name, std::string("expected ") + what + ", got " + type_name(*n));
+}
+}  // namespace
+
+Expected<void> TomlTable::get(std::string_view name, std::string& out) const {
+  return get_exact(*this, name, out, "a string");
 }
 
 Expected<void> TomlTable::get(std::string_view name, bool& out) const {
-  const toml::node* n = node(name);
-  if (n == nullptr) return {};
-  if (const auto* b = n->as_boolean()) {
-    out = b->get();
-    return {};
-  }
-  return error(name, "expected true or false, got " + type_name(*n));
+  return get_exact(*this, name, out, "true or false");
 }
 
 Expected<void> TomlTable::get(std::string_view name, double& out, const Range& range) const {
@@ -278,78 +281,73 @@ Expected<std::int64_t> integer_element(const TomlTable& t, const toml::node& e,
   return *v;
 }
 
+// One element as T: a number (double) or an integer (any integral T), in `range`.
+template <typename T>
+Expected<T> element_as(const TomlTable& t, const toml::node& e, const std::string& key,
+                       const Range& range) {
+  if constexpr (std::is_floating_point_v<T>) {
+    return number_element(t, e, key, range);
+  } else {
+    auto x = integer_element(t, e, key, range);
+    if (!x) return x.error();
+    return static_cast<T>(*x);
+  }
+}
+
+// Three elements of `n` (standing at `key`) into `out`.
+template <typename T>
+Expected<void> read_triple(const TomlTable& t, const std::string& key, const toml::node& n,
+                           const Range& range, std::array<T, 3>& out) {
+  const char* kind = std::is_floating_point_v<T> ? "numbers" : "integers";
+  return read_array<3>(t, key, n, kind,
+                       [&](const toml::node& e, const std::string& k, std::size_t i) {
+                         auto x = element_as<T>(t, e, k, range);
+                         if (!x) return Expected<void>(x.error());
+                         out[i] = *x;
+                         return Expected<void>();
+                       });
+}
+
+// `name` of `t` as an array of three (V = std::array<T, 3>) or three rows of three
+// (V = std::array<std::array<T, 3>, 3>); absent: `out` unchanged; an error: `out` unchanged.
+template <typename V>
+Expected<void> get_array(const TomlTable& t, std::string_view name, const Range& range, V& out) {
+  const toml::node* n = t.node(name);
+  if (n == nullptr) return {};
+  V v{};
+  Expected<void> s;
+  if constexpr (std::is_arithmetic_v<typename V::value_type>) {
+    s = read_triple(t, t.key_of(name), *n, range, v);
+  } else {
+    s = read_array<3>(t, t.key_of(name), *n, "rows",
+                      [&](const toml::node& row, const std::string& rk, std::size_t i) {
+                        return read_triple(t, rk, row, range, v[i]);
+                      });
+  }
+  if (s) out = v;
+  return s;
+}
+
 }  // namespace
 
 Expected<void> TomlTable::get(std::string_view name, std::array<double, 3>& out,
                               const Range& range) const {
-  const toml::node* n = node(name);
-  if (n == nullptr) return {};
-  std::array<double, 3> v{};
-  auto s = read_array<3>(*this, key_of(name), *n, "numbers",
-                         [&](const toml::node& e, const std::string& key, std::size_t i) {
-                           auto x = number_element(*this, e, key, range);
-                           if (!x) return Expected<void>(x.error());
-                           v[i] = *x;
-                           return Expected<void>();
-                         });
-  if (s) out = v;
-  return s;
+  return get_array(*this, name, range, out);
 }
 
 Expected<void> TomlTable::get(std::string_view name, std::array<std::uint16_t, 3>& out,
                               const Range& range) const {
-  const toml::node* n = node(name);
-  if (n == nullptr) return {};
-  std::array<std::uint16_t, 3> v{};
-  auto s = read_array<3>(*this, key_of(name), *n, "integers",
-                         [&](const toml::node& e, const std::string& key, std::size_t i) {
-                           auto x = integer_element(*this, e, key, range);
-                           if (!x) return Expected<void>(x.error());
-                           v[i] = static_cast<std::uint16_t>(*x);
-                           return Expected<void>();
-                         });
-  if (s) out = v;
-  return s;
+  return get_array(*this, name, range, out);
 }
 
 Expected<void> TomlTable::get(std::string_view name, std::array<std::array<double, 3>, 3>& out,
                               const Range& range) const {
-  const toml::node* n = node(name);
-  if (n == nullptr) return {};
-  std::array<std::array<double, 3>, 3> v{};
-  auto s = read_array<3>(*this, key_of(name), *n, "rows",
-                         [&](const toml::node& row, const std::string& rk, std::size_t i) {
-                           return read_array<3>(
-                               *this, rk, row, "numbers",
-                               [&](const toml::node& e, const std::string& key, std::size_t j) {
-                                 auto x = number_element(*this, e, key, range);
-                                 if (!x) return Expected<void>(x.error());
-                                 v[i][j] = *x;
-                                 return Expected<void>();
-                               });
-                         });
-  if (s) out = v;
-  return s;
+  return get_array(*this, name, range, out);
 }
 
 Expected<void> TomlTable::get(std::string_view name, std::array<std::array<int, 3>, 3>& out,
                               const Range& range) const {
-  const toml::node* n = node(name);
-  if (n == nullptr) return {};
-  std::array<std::array<int, 3>, 3> v{};
-  auto s = read_array<3>(*this, key_of(name), *n, "rows",
-                         [&](const toml::node& row, const std::string& rk, std::size_t i) {
-                           return read_array<3>(
-                               *this, rk, row, "integers",
-                               [&](const toml::node& e, const std::string& key, std::size_t j) {
-                                 auto x = integer_element(*this, e, key, range);
-                                 if (!x) return Expected<void>(x.error());
-                                 v[i][j] = static_cast<int>(*x);
-                                 return Expected<void>();
-                               });
-                         });
-  if (s) out = v;
-  return s;
+  return get_array(*this, name, range, out);
 }
 
 }  // namespace ahrs::host
