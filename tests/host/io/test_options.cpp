@@ -101,7 +101,7 @@ TEST(Options, TheReferenceInDocsHostMdIsCurrent) {
 
 TEST(Options, TheShippedConfigurationLoads) {
   RunOptions o;
-  const std::string path = std::string(AHRS_SOURCE_DIR) + "/host/app/systemd/ahrs.toml";
+  const std::string path = std::string(AHRS_SOURCE_DIR) + "/packaging/systemd/ahrs.toml";
   auto s = load_config_file(path, o);
   ASSERT_TRUE(s.ok()) << s.error();
   EXPECT_EQ(o.serial, "/dev/ttyUSB0");
