@@ -18,25 +18,32 @@ set(AHRS_FW_BOARD_SOURCES
     CACHE INTERNAL "")
 set(AHRS_FW_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405.ld CACHE INTERNAL "")
 
-firmware_executable(ahrs-fw
-  SOURCES main.cpp ${AHRS_FW_BOARD_SOURCES}
-  LINKER_SCRIPT ${AHRS_FW_LINKER_SCRIPT}
-  LIBS ahrs_fw_app ahrs_hal_stm32f4 ahrs_warnings)
-target_include_directories(ahrs-fw PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(ahrs-fw PRIVATE AHRS_FW_BAUD=${AHRS_FW_BAUD}
-                           AHRS_FW_SAMPLE_RATE_HZ=${AHRS_FW_SAMPLE_RATE_HZ}
-                           AHRS_FW_UART_FORM=${AHRS_FW_UART_FORM} AHRS_FW_CAN=${AHRS_FW_CAN})
+# One image of the board from these sources: the real one, or a test image with one extra define.
+function(ahrs_board_image name)
+  cmake_parse_arguments(IMG "NO_FLASH_TARGET" "" "DEFINES" ${ARGN})
+  set(_no_flash "")
+  if(IMG_NO_FLASH_TARGET)
+    set(_no_flash NO_FLASH_TARGET)
+  endif()
+  firmware_executable(${name}
+    SOURCES main.cpp board.cpp ${AHRS_FW_BOARD_SOURCES}
+    LINKER_SCRIPT ${AHRS_FW_LINKER_SCRIPT}
+    LIBS ahrs_fw_app ahrs_hal_stm32f4 ahrs_warnings
+    ${_no_flash})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE AHRS_FW_BAUD=${AHRS_FW_BAUD}
+                             AHRS_FW_SAMPLE_RATE_HZ=${AHRS_FW_SAMPLE_RATE_HZ}
+                             AHRS_FW_UART_FORM=${AHRS_FW_UART_FORM} AHRS_FW_CAN=${AHRS_FW_CAN}
+                             ${IMG_DEFINES})
+endfunction()
 
-# Fault-injection variant for the QEMU test stm32_qemu_fault (tests/firmware/stm32): the same
-# sources with one define; on its first boot it executes an undefined instruction after 3 s of
-# uptime. Never flash it to a real board (it has no flash target).
-firmware_executable(ahrs-fw-faulttest
-  SOURCES main.cpp ${AHRS_FW_BOARD_SOURCES}
-  LINKER_SCRIPT ${AHRS_FW_LINKER_SCRIPT}
-  LIBS ahrs_fw_app ahrs_hal_stm32f4 ahrs_warnings
-  NO_FLASH_TARGET)
-target_include_directories(ahrs-fw-faulttest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(ahrs-fw-faulttest PRIVATE AHRS_FW_BAUD=${AHRS_FW_BAUD}
-                           AHRS_FW_SAMPLE_RATE_HZ=${AHRS_FW_SAMPLE_RATE_HZ}
-                           AHRS_FW_UART_FORM=${AHRS_FW_UART_FORM} AHRS_FW_CAN=${AHRS_FW_CAN}
-                           AHRS_FW_TEST_FAULT_AFTER_MS=3000)
+ahrs_board_image(ahrs-fw)
+
+# Test images for the QEMU tests (tests/firmware/stm32, test_hooks.hpp): the same sources with one
+# define each, never to be flashed to a board (no flash target).
+#   ahrs-fw-faulttest      on its first boot, an undefined instruction after 3 s of uptime
+#   ahrs-fw-stacktest      on its first boot, a recursion without bound after 2 s
+#   ahrs-fw-clockfallback  the crystal path fails: HSI PLL at 168 MHz, the longest banner line
+ahrs_board_image(ahrs-fw-faulttest NO_FLASH_TARGET DEFINES AHRS_FW_TEST_FAULT_AFTER_MS=3000)
+ahrs_board_image(ahrs-fw-stacktest NO_FLASH_TARGET DEFINES AHRS_FW_TEST_STACK_OVERFLOW_AFTER_MS=2000)
+ahrs_board_image(ahrs-fw-clockfallback NO_FLASH_TARGET DEFINES AHRS_FW_TEST_CLOCK_FALLBACK=1)

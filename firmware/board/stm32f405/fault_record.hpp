@@ -7,13 +7,18 @@ namespace ahrs::board {
 
 struct FaultRecord {
   static constexpr std::uint32_t kMagic = 0xFA017ED0;
-  std::uint32_t magic;  ///< kMagic when the fields below are meaningful
-  std::uint32_t ipsr;   ///< exception number: 3 hard fault, 4 mem, 5 bus, 6 usage, 16+n IRQ n
-  std::uint32_t cfsr;   ///< configurable fault status (SCB_CFSR)
-  std::uint32_t hfsr;   ///< hard fault status (SCB_HFSR)
-  std::uint32_t pc;     ///< stacked PC of the faulting code (0 for unexpected interrupts)
-  std::uint32_t lr;     ///< stacked LR
-  std::uint32_t count;  ///< faults since the record was last cleared
+  std::uint32_t magic;    ///< kMagic when the fields below are meaningful
+  std::uint32_t ipsr;     ///< exception number: 3 hard fault, 4 mem, 5 bus, 6 usage, 16+n IRQ n
+  std::uint32_t cfsr;     ///< configurable fault status (SCB_CFSR)
+  std::uint32_t hfsr;     ///< hard fault status (SCB_HFSR)
+  std::uint32_t pc;       ///< stacked PC of the faulting code (0: unexpected interrupt, or no
+                          ///< valid exception frame)
+  std::uint32_t lr;       ///< stacked LR (0 like pc)
+  std::uint32_t count;    ///< faults since the record was last cleared
+  std::uint32_t sp;       ///< where the exception frame was stacked (the SP at the fault)
+  std::uint32_t address;  ///< the faulting data address: MMFAR or BFAR when valid, else 0
+  std::uint32_t stack_overflow;  ///< 1: the frame lies below the main stack (in its guard region
+                                 ///< or beyond): the stack overflowed, pc and lr are unknown
 };
 
 /// In .noinit: survives a system or watchdog reset, garbage after power-up (check magic).

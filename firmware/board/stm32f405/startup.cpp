@@ -3,6 +3,15 @@
 //
 // Faults and unexpected interrupts store a FaultRecord in .noinit RAM (kept across the reset),
 // then request a system reset; the board prints the record at the next boot.
+//
+// Stack overflow: the MPU makes the lowest 128 bytes of the main stack inaccessible (a guard
+// region, set up before main), so an overflow faults at once. The exception frame of that fault
+// cannot be stacked (the SP is in the guard or below SRAM): the core still enters the handler
+// (a stacking fault does not escalate, ARMv7-M B1.5.6), and the handler must then not touch the
+// main stack. So the fault handler's first instructions move SP to its own stack (.fault_stack)
+// before any C code runs, and the C part reads the frame only when it lies inside the main stack.
+// Without that, the handler's first push faults inside the HardFault handler: lockup, no record,
+// and no reset until a watchdog that may not be running yet.
 #include <cstddef>
 #include <cstdint>
 
@@ -22,6 +31,10 @@ extern std::uint32_t ahrs_bss_end[];
 extern std::uint32_t ahrs_ccm_start[];
 extern std::uint32_t ahrs_ccm_end[];
 extern const char ahrs_stack_top[];
+extern const char ahrs_stack_limit[];
+extern const char ahrs_stack_guard[];
+extern const char ahrs_stack_guard_size[];
+extern const char ahrs_fault_stack_top[];
 using InitFunction = void (*)();
 extern InitFunction __preinit_array_start[];
 extern InitFunction __preinit_array_end[];
@@ -68,15 +81,47 @@ namespace {
   while (dst < end) *dst++ = 0;
 }
 
+std::uintptr_t address_of(const void* p) { return reinterpret_cast<std::uintptr_t>(p); }
+
+/// The basic exception frame: r0 r1 r2 r3 r12 lr pc xpsr.
+constexpr std::uintptr_t kFrameBytes = 8 * 4;
+
 void record_fault(std::uint32_t ipsr, const std::uint32_t* frame) {
   auto& r = ahrs::board::g_fault_record;
+  const std::uintptr_t at = address_of(frame);
+  // Read the frame only where it can be: inside the main stack, above its guard.
+  const bool readable = frame != nullptr && at >= address_of(ahrs_stack_limit) &&
+                        at + kFrameBytes <= address_of(ahrs_stack_top);
+  const std::uint32_t cfsr = hw::scb::kCfsr.read();
   r.magic = ahrs::board::FaultRecord::kMagic;
   r.ipsr = ipsr;
-  r.cfsr = hw::scb::kCfsr.read();
+  r.cfsr = cfsr;
   r.hfsr = hw::scb::kHfsr.read();
-  r.pc = frame != nullptr ? frame[6] : 0;  // stacked r0 r1 r2 r3 r12 lr pc xpsr
-  r.lr = frame != nullptr ? frame[5] : 0;
+  r.pc = readable ? frame[6] : 0;
+  r.lr = readable ? frame[5] : 0;
+  r.sp = static_cast<std::uint32_t>(at);
+  r.address = (cfsr & hw::scb::kCfsrMmarValid) != 0   ? hw::scb::kMmfar.read()
+              : (cfsr & hw::scb::kCfsrBfarValid) != 0 ? hw::scb::kBfar.read()
+                                                      : 0;
+  r.stack_overflow = frame != nullptr && at < address_of(ahrs_stack_limit) ? 1 : 0;
   ++r.count;
+}
+
+/// MPU region 0: the stack guard (a frame larger than the guard can jump it and then faults in the
+/// reserved space below SRAM instead: recorded the same way), no access, no execution; the default
+/// map everywhere else for privileged code (all of ours). Left off in HardFault and NMI handlers
+/// (HFNMIENA = 0), so the handlers can never fault on it.
+void enable_stack_guard() {
+  if (((hw::mpu::kType.read() >> 8) & 0xFF) == 0) return;  // no MPU
+  const auto size = address_of(ahrs_stack_guard_size);     // a power of two >= 32
+  const std::uint32_t size_code = 31u - static_cast<std::uint32_t>(__builtin_clz(size)) - 1u;
+  hw::mpu::kRnr.write(0);
+  hw::mpu::kRbar.write(static_cast<std::uint32_t>(address_of(ahrs_stack_guard)));
+  hw::mpu::kRasr.write(hw::mpu::RasrAp::value(0) | hw::mpu::kRasrXn |
+                       hw::mpu::RasrSize::value(size_code) | hw::mpu::kRasrEnable);
+  hw::mpu::kCtrl.write_bits(hw::mpu::Ctrl::kEnable, hw::mpu::Ctrl::kPrivDefEna);
+  hw::dsb();
+  hw::isb();
 }
 
 std::uint32_t read_ipsr() {
@@ -97,6 +142,7 @@ extern "C" [[noreturn]] void ahrs_reset_handler() {
   copy_words(ahrs_data_start, ahrs_data_end, ahrs_data_load);
   zero_words(ahrs_bss_start, ahrs_bss_end);
   zero_words(ahrs_ccm_start, ahrs_ccm_end);
+  enable_stack_guard();
   for (InitFunction* f = __preinit_array_start; f < __preinit_array_end; ++f) (*f)();
   for (InitFunction* f = __init_array_start; f < __init_array_end; ++f) (*f)();
   (void)main();
@@ -114,7 +160,8 @@ extern "C" void ahrs_fault_entry(const std::uint32_t* frame, std::uint32_t /*exc
 }
 
 // Hard fault, memory management, bus and usage faults: find the stacked frame (MSP or PSP by
-// EXC_RETURN bit 2) and hand it to ahrs_fault_entry.
+// EXC_RETURN bit 2), move SP to the fault stack (the main stack may be the reason we are here;
+// nothing returns from this handler), and hand the frame to ahrs_fault_entry.
 extern "C" [[gnu::naked]] void HardFault_Handler() {
   asm volatile(
       "tst lr, #4\n\t"
@@ -122,7 +169,10 @@ extern "C" [[gnu::naked]] void HardFault_Handler() {
       "mrseq r0, msp\n\t"
       "mrsne r0, psp\n\t"
       "mov r1, lr\n\t"
-      "b ahrs_fault_entry\n\t");
+      "ldr r2, =ahrs_fault_stack_top\n\t"
+      "mov sp, r2\n\t"
+      "b ahrs_fault_entry\n\t"
+      ".ltorg\n\t");
 }
 
 extern "C" void NMI_Handler() {

@@ -25,10 +25,15 @@ MEMORY
   CCM        (rw)  : ORIGIN = 0x10000000, LENGTH = 64K
 }
 
-/* Main stack at the bottom of SRAM: an overflow runs into the reserved space below 0x20000000 and
- * raises a bus fault at once instead of corrupting data. (Not in CCM: QEMU's netduinoplus2 does
+/* Main stack at the bottom of SRAM, its lowest 128 bytes a guard region that the MPU makes
+ * inaccessible (startup.cpp): an overflow raises a fault at once instead of corrupting data, and
+ * what passes the guard runs into the reserved space below 0x20000000. The fault handlers switch
+ * to their own small stack (.fault_stack) before they run any C code, so a fault on an overflowed
+ * stack is recorded and ends in a reset, not in a lockup. (Not in CCM: QEMU's netduinoplus2 does
  * not model CCM, and the image must boot there for the emulator test.) */
 ahrs_stack_size = 4K;
+ahrs_stack_guard_size = 128;  /* MPU region: a power of two >= 32, aligned to its size */
+ahrs_fault_stack_size = 256;
 
 /* The calibration sector, for the flash backend (flash_sector.cpp). */
 ahrs_calib_sector_start = ORIGIN(CALIB);
@@ -86,8 +91,10 @@ SECTIONS
 
   .stack ORIGIN(SRAM) (NOLOAD) :
   {
+    ahrs_stack_guard = .;
+    . = . + ahrs_stack_guard_size;
     ahrs_stack_limit = .;
-    . = . + ahrs_stack_size;
+    . = . + ahrs_stack_size - ahrs_stack_guard_size;
     . = ALIGN(8);
     ahrs_stack_top = .;
   } > SRAM
@@ -121,6 +128,14 @@ SECTIONS
     . = ALIGN(4);
   } > SRAM
 
+  /* The fault handlers' stack (startup.cpp): used only between a fault and the reset. */
+  .fault_stack (NOLOAD) :
+  {
+    . = ALIGN(8);
+    . = . + ahrs_fault_stack_size;
+    ahrs_fault_stack_top = .;
+  } > SRAM
+
   /* CCM data: zeroed by the reset handler like .bss; not reachable by DMA. */
   .ccm (NOLOAD) :
   {
@@ -132,6 +147,7 @@ SECTIONS
   } > CCM
 
 
+  ASSERT(ahrs_stack_guard % ahrs_stack_guard_size == 0, "the stack guard must be size-aligned")
   /* Flash must not reach into the calibration sector. */
   ASSERT(ahrs_data_load + (ahrs_data_end - ahrs_data_start) <= ORIGIN(CALIB),
          "flash image reaches into the calibration sector")

@@ -9,6 +9,13 @@ namespace {
 ClockTree g_tree{};
 ClockConfig g_config{};
 
+/// Waits for a confirmation of the PLL path (PLLRDY, the flash wait states, SWS), or takes it as
+/// given under fault injection (see ClockConfig::force_fault).
+template <typename Pred>
+bool pll_path_ready(Pred done, std::uint32_t max_polls) {
+  return g_config.force_fault != ClockFault::kNone || wait_until(done, max_polls);
+}
+
 constexpr std::uint32_t kSysclkHz = 168'000'000;
 constexpr std::uint32_t kVcoHz = 336'000'000;
 constexpr std::uint32_t kFlashWaitStates168 = 5;  // RM0090 table 10, 2.7..3.6 V
@@ -54,7 +61,7 @@ ClockFault run_from_pll(bool from_hse, std::uint32_t input_hz) {
                        rcc::PllM::value(m) | rcc::PllN::value(n) | rcc::PllP::value(p_code) |
                            rcc::PllQ::value(q) | (from_hse ? mask(rcc::Pllcfgr::kSrcHse) : 0u));
   rcc::kCr.set(rcc::Cr::kPllOn);
-  if (!wait_until([] { return rcc::kCr.test(rcc::Cr::kPllRdy); }, g_config.pll_ready_polls)) {
+  if (!pll_path_ready([] { return rcc::kCr.test(rcc::Cr::kPllRdy); }, g_config.pll_ready_polls)) {
     rcc::kCr.clear(rcc::Cr::kPllOn);
     return ClockFault::kPllNotReady;
   }
@@ -62,8 +69,8 @@ ClockFault run_from_pll(bool from_hse, std::uint32_t input_hz) {
   // Wait states before the frequency goes up; the manual asks to read the register back.
   flash::kAcr.write(flash::AcrLatency::value(kFlashWaitStates168) |
                     mask(flash::Acr::kPrften, flash::Acr::kIcen, flash::Acr::kDcen));
-  if (!wait_until([] { return flash::AcrLatency::get(flash::kAcr.read()) == kFlashWaitStates168; },
-                  16)) {
+  if (!pll_path_ready(
+          [] { return flash::AcrLatency::get(flash::kAcr.read()) == kFlashWaitStates168; }, 16)) {
     rcc::kCr.clear(rcc::Cr::kPllOn);
     return ClockFault::kFlashLatency;
   }
@@ -72,8 +79,8 @@ ClockFault run_from_pll(bool from_hse, std::uint32_t input_hz) {
                     rcc::CfgrHpre::value(0) | rcc::CfgrPpre1::value(rcc::kPpreDiv4) |
                         rcc::CfgrPpre2::value(rcc::kPpreDiv2));
   rcc::kCfgr.modify(rcc::CfgrSw::kMask, rcc::CfgrSw::value(rcc::kSwPll));
-  if (!wait_until([] { return rcc::CfgrSws::get(rcc::kCfgr.read()) == rcc::kSwPll; },
-                  g_config.switch_polls)) {
+  if (!pll_path_ready([] { return rcc::CfgrSws::get(rcc::kCfgr.read()) == rcc::kSwPll; },
+                      g_config.switch_polls)) {
     return ClockFault::kSwitchTimeout;  // caller restores plain HSI
   }
   g_tree.sysclk_hz = kSysclkHz;
@@ -95,8 +102,9 @@ ClockTree configure_clocks(const ClockConfig& config) {
   rcc::kCr.set(rcc::Cr::kHsiOn);
 
   ClockFault fault = ClockFault::kNone;
-  const bool hse_ok_config = config.try_hse && config.hse_hz >= 4'000'000 &&
-                             config.hse_hz <= 26'000'000 && config.hse_hz % 1'000'000 == 0;
+  const bool hse_ok_config = config.try_hse && config.force_fault == ClockFault::kNone &&
+                             config.hse_hz >= 4'000'000 && config.hse_hz <= 26'000'000 &&
+                             config.hse_hz % 1'000'000 == 0;
   if (hse_ok_config) {
     rcc::kCr.clear(rcc::Cr::kHseByp);
     rcc::kCr.set(rcc::Cr::kHseOn);
@@ -113,7 +121,7 @@ ClockTree configure_clocks(const ClockConfig& config) {
     }
     rcc::kCr.clear(rcc::Cr::kHseOn, rcc::Cr::kCssOn);
   } else {
-    fault = ClockFault::kHseNotReady;
+    fault = config.force_fault != ClockFault::kNone ? config.force_fault : ClockFault::kHseNotReady;
   }
 
   // The crystal path failed: the PLL from the 16 MHz HSI still gives 168 MHz.

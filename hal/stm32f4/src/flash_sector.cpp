@@ -73,7 +73,7 @@ Status FlashSector::DoErase() {
   const std::uint32_t cr =
       mask(flash::Cr::kSer) | flash::CrSnb::value(info_.number) | flash::CrPsize::value(2);
   // ~5 cycles per poll in SRAM.
-  const std::uint32_t polls = (tree_.hclk_hz / 5'000) * kEraseBoundMs;
+  const std::uint32_t polls = (current_clocks().hclk_hz / 5'000) * kEraseBoundMs;
   bool done = false;
   {
     CriticalSection cs;

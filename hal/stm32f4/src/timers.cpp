@@ -94,7 +94,7 @@ Status Tim2SampleTimer::DoStart(std::uint32_t rate_hz, hal::TickHandler& handler
     return Status::Ok();
   }
   fallback_ = Fallback::kNone;
-  const std::uint32_t reload = tree_.tim_apb1_hz() / rate_hz;
+  const std::uint32_t reload = current_clocks().tim_apb1_hz() / rate_hz;
   if (reload < 2) return StatusCode::kInvalidArgument;
   kTim2.psc().write(0);
   kTim2.arr().write(reload - 1);

@@ -5,6 +5,13 @@
 #                         no heap symbols, flash <= 32 KiB and RAM <= 8 KiB
 #   stm32_qemu_boot       boots the real image in QEMU (netduinoplus2) for a few seconds: status
 #                         sentences with clock_fallback=1 and spi_faults counting, no hang, no reset
+#   stm32_qemu_clock_fallback  boots ahrs-fw-clockfallback (AHRS_FW_TEST_CLOCK_FALLBACK: the
+#                         crystal path fails, the board runs on the HSI PLL at 168 MHz): the banner
+#                         prints its longest line complete, and the status sentences keep coming
+#   stm32_qemu_stack_overflow  boots ahrs-fw-stacktest (AHRS_FW_TEST_STACK_OVERFLOW_AFTER_MS): it
+#                         recurses without bound into the MPU guard region at the bottom of the
+#                         stack; the fault handler (on its own stack) records it and resets, the
+#                         second boot reports the overflow and runs on
 #   stm32_qemu_fault      boots ahrs-fw-faulttest (the same sources with AHRS_FW_TEST_FAULT_AFTER_MS):
 #                         it hits an undefined instruction, the fault handler records it and
 #                         resets, the second boot reports exactly that fault and runs on
@@ -16,6 +23,10 @@ set(AHRS_FIRMWARE_IMAGE
 get_filename_component(_fw_dir ${AHRS_FIRMWARE_IMAGE} DIRECTORY)
 set(AHRS_FIRMWARE_FAULT_IMAGE ${_fw_dir}/ahrs-fw-faulttest.elf
     CACHE FILEPATH "The fault-injection image (built next to the real one)")
+set(AHRS_FIRMWARE_STACK_IMAGE ${_fw_dir}/ahrs-fw-stacktest.elf
+    CACHE FILEPATH "The stack-overflow image (built next to the real one)")
+set(AHRS_FIRMWARE_CLOCK_IMAGE ${_fw_dir}/ahrs-fw-clockfallback.elf
+    CACHE FILEPATH "The forced clock fall-back image (built next to the real one)")
 find_program(AHRS_ARM_GXX arm-none-eabi-g++)
 find_program(AHRS_ARM_NM arm-none-eabi-nm)
 find_program(AHRS_ARM_SIZE arm-none-eabi-size)
@@ -35,14 +46,19 @@ add_test(NAME stm32_image
                  --max-flash 32768 --max-ram 8192)
 set_tests_properties(stm32_image PROPERTIES LABELS "unit;firmware" TIMEOUT 60)
 
-add_test(NAME stm32_qemu_boot
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_boot.py
-                 --qemu ${AHRS_QEMU_SYSTEM_ARM} --image ${AHRS_FIRMWARE_IMAGE} --seconds 5
-                 --min-status 4)
-set_tests_properties(stm32_qemu_boot PROPERTIES LABELS "qemu;firmware" TIMEOUT 60)
+# A QEMU run of one image with qemu_boot.py (every run bounded by `timeout -s KILL` inside it).
+function(ahrs_qemu_boot_test name image)
+  add_test(NAME ${name}
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_boot.py
+                   --qemu ${AHRS_QEMU_SYSTEM_ARM} --image ${image} ${ARGN})
+  set_tests_properties(${name} PROPERTIES LABELS "qemu;firmware" TIMEOUT 60)
+endfunction()
 
-add_test(NAME stm32_qemu_fault
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_boot.py
-                 --qemu ${AHRS_QEMU_SYSTEM_ARM} --image ${AHRS_FIRMWARE_FAULT_IMAGE} --seconds 7
-                 --min-status 3 --fault-objdump ${AHRS_ARM_OBJDUMP})
-set_tests_properties(stm32_qemu_fault PROPERTIES LABELS "qemu;firmware" TIMEOUT 60)
+ahrs_qemu_boot_test(stm32_qemu_boot ${AHRS_FIRMWARE_IMAGE} --seconds 5 --min-status 4)
+ahrs_qemu_boot_test(stm32_qemu_fault ${AHRS_FIRMWARE_FAULT_IMAGE} --seconds 7 --min-status 3
+                    --fault udf --objdump ${AHRS_ARM_OBJDUMP})
+ahrs_qemu_boot_test(stm32_qemu_clock_fallback ${AHRS_FIRMWARE_CLOCK_IMAGE} --seconds 6
+                    --min-status 4
+                    --clock-text "clock=hsi-pll fallback=1 sysclk=168000000 fault=hse-not-ready")
+ahrs_qemu_boot_test(stm32_qemu_stack_overflow ${AHRS_FIRMWARE_STACK_IMAGE} --seconds 5
+                    --min-status 3 --fault stack --nm ${AHRS_ARM_NM})

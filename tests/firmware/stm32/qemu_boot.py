@@ -13,6 +13,9 @@ second, and never hang, fault or reset.
   qemu_boot.py ... --image ahrs-fw-faulttest.elf --fault-objdump arm-none-eabi-objdump
       the fault-injection image (AHRS_FW_TEST_FAULT_AFTER_MS): it runs, hits an undefined
       instruction, resets, and the second boot must report exactly that fault and run on.
+  qemu_boot.py ... --image ahrs-fw-clockfallback.elf --clock-text "clock=hsi-pll ..."
+      the forced clock fall-back (AHRS_FW_TEST_CLOCK_FALLBACK): the banner says exactly that
+      (its longest line, 61 characters of text), and the status sentences keep coming.
 Exit 0 on success; 1 with the reason and the captured output.
 """
 import argparse
@@ -46,9 +49,15 @@ def main():
     ap.add_argument("--image", required=True)
     ap.add_argument("--seconds", type=float, default=5.0)
     ap.add_argument("--min-status", type=int, default=4)
-    ap.add_argument("--fault-objdump", default="",
-                    help="fault-injection image: expect one fault at its udf (objdump finds it), "
-                         "a reset, and a second boot that reports the fault record")
+    ap.add_argument("--fault", choices=("udf", "stack"), default="",
+                    help="fault-injection image: expect one fault (udf: at its udf instruction, "
+                         "found with --objdump; stack: a stack overflow into the guard region, "
+                         "found with --nm), a reset, and a second boot that reports it")
+    ap.add_argument("--objdump", default="arm-none-eabi-objdump")
+    ap.add_argument("--nm", default="arm-none-eabi-nm")
+    ap.add_argument("--clock-text", default="",
+                    help="the exact text of the clock banner line (default: any HSI fall-back "
+                         "after hse-not-ready)")
     a = ap.parse_args()
 
     if not os.path.isfile(a.image):
@@ -78,46 +87,75 @@ def main():
         if not boots:
             fail(f"output before the boot banner: {l!r}", out)
         boots[-1].append(l)
-    want_boots = 2 if a.fault_objdump else 1
+    want_boots = 2 if a.fault else 1
     if len(boots) != want_boots:
         fail(f"expected {want_boots} boot(s), saw {len(boots)}"
              + (" (a reset loop?)" if len(boots) > want_boots else ""), out)
 
-    if a.fault_objdump:
-        # The fault-injection image executes `udf` on its first boot: the fault record of the
-        # second boot must point at exactly that instruction.
-        dis = subprocess.run([a.fault_objdump, "-d", a.image], capture_output=True, text=True,
-                             check=True).stdout
-        udf = [int(l.split(":")[0], 16) for l in dis.splitlines() if "\tudf\t" in l]
-        if len(udf) != 1:
-            fail(f"expected one udf instruction in {a.image}, found {len(udf)}")
-        first, _ = check_boot(boots[0], out, min_status=1)
+    if a.fault:
+        first, _ = check_boot(boots[0], out, min_status=1, clock_text=a.clock_text)
         texts = boot_texts(boots[1], out)
         faults = [t for sev, t in texts if sev == "00" and t.startswith("last-fault ")]
-        if len(faults) != 2:
-            fail("the second boot does not report the fault record (2 'last-fault' lines)", out)
+        if len(faults) != 3:
+            fail("the second boot does not report the fault record (3 'last-fault' lines)", out)
         fields = dict(kv.split("=") for t in faults for kv in t.split()[1:])
         if int(fields["ipsr"]) != 3:
             fail(f"fault ipsr={fields['ipsr']}, want 3 (HardFault)", out)
-        if int(fields["pc"], 16) != udf[0]:
-            fail(f"fault pc={fields['pc']}, want the udf at 0x{udf[0]:08x}", out)
-        if int(fields["cfsr"], 16) != 0x0001_0000:
-            fail(f"cfsr={fields['cfsr']}, want UNDEFINSTR (0x00010000)", out)
         if not int(fields["hfsr"], 16) & 0x4000_0000:
             fail(f"hfsr={fields['hfsr']}, want FORCED (bit 30)", out)
         if int(fields["count"]) != 1:
             fail(f"fault count={fields['count']}, want 1", out)
-        second, _ = check_boot(boots[1], out, min_status=a.min_status, faulted=True)
-        print(f"PASS: boot 1 ran {first} status sentences, faulted at the udf "
-              f"(pc=0x{udf[0]:08x}), reset; boot 2 reported the fault (ipsr=3 cfsr=0x00010000) "
-              f"and ran {second} status sentences")
+        what = (check_udf_fault if a.fault == "udf" else check_stack_fault)(a, fields, out)
+        second, _ = check_boot(boots[1], out, min_status=a.min_status, faulted=True,
+                               clock_text=a.clock_text)
+        print(f"PASS: boot 1 ran {first} status sentences, then {what}, reset; boot 2 reported "
+              f"it (ipsr=3 cfsr={fields['cfsr']}) and ran {second} status sentences")
     else:
-        n, rows = check_boot(boots[0], out, min_status=a.min_status)
+        n, rows = check_boot(boots[0], out, min_status=a.min_status, clock_text=a.clock_text)
         print(f"PASS: {n} status sentences, clock_fallback=1, spi_faults "
               f"{rows[0]['spi_faults']} -> {rows[-1]['spi_faults']} at {rows[-1]['rate']} Hz, "
               f"no reset, no fault")
     print("---- QEMU output (first lines) ----")
     print("\n".join(lines[:10]))
+
+
+def check_udf_fault(a, fields, out):
+    """The image executes `udf` on its first boot: the record must point at exactly it."""
+    dis = subprocess.run([a.objdump, "-d", a.image], capture_output=True, text=True,
+                         check=True).stdout
+    udf = [int(l.split(":")[0], 16) for l in dis.splitlines() if "\tudf\t" in l]
+    if len(udf) != 1:
+        fail(f"expected one udf instruction in {a.image}, found {len(udf)}")
+    if int(fields["pc"], 16) != udf[0]:
+        fail(f"fault pc={fields['pc']}, want the udf at 0x{udf[0]:08x}", out)
+    if int(fields["cfsr"], 16) != 0x0001_0000:
+        fail(f"cfsr={fields['cfsr']}, want UNDEFINSTR (0x00010000)", out)
+    if fields["stack"] != "ok":
+        fail(f"stack={fields['stack']} after a udf, want ok", out)
+    return f"faulted at the udf (pc=0x{udf[0]:08x})"
+
+
+def check_stack_fault(a, fields, out):
+    """The image recurses without bound on its first boot: the stack runs into the MPU guard
+    region. The record must say so: a data access violation (DACCVIOL) with a valid fault
+    address (MMARVALID) inside the guard, the frame that could not be stacked below the stack
+    limit, hence no pc/lr, and stack=overflow."""
+    syms = subprocess.run([a.nm, a.image], capture_output=True, text=True, check=True).stdout
+    addr = {l.split()[-1]: int(l.split()[0], 16) for l in syms.splitlines() if len(l.split()) == 3}
+    guard, limit = addr["ahrs_stack_guard"], addr["ahrs_stack_limit"]
+    cfsr = int(fields["cfsr"], 16)
+    if cfsr & 0x82 != 0x82:
+        fail(f"cfsr={fields['cfsr']}, want DACCVIOL (0x02) and MMARVALID (0x80)", out)
+    if not guard <= int(fields["addr"], 16) < limit:
+        fail(f"fault address {fields['addr']} outside the guard 0x{guard:08x}..0x{limit:08x}",
+             out)
+    if int(fields["sp"], 16) >= limit or fields["stack"] != "overflow":
+        fail(f"sp={fields['sp']} stack={fields['stack']}: want the frame below the stack "
+             f"limit 0x{limit:08x} and stack=overflow", out)
+    if int(fields["pc"], 16) != 0 or int(fields["lr"], 16) != 0:
+        fail("pc/lr read from a frame that could not be stacked", out)
+    return (f"overflowed its stack into the guard (address {fields['addr']}, "
+            f"guard 0x{guard:08x}..0x{limit:08x})")
 
 
 def boot_texts(lines, out):
@@ -134,11 +172,21 @@ def boot_texts(lines, out):
     return texts
 
 
-def check_boot(lines, out, min_status, faulted=False):
+BANNER = ("ahrs-fw ", "clock=", "tick=", "uart=")  # the lines every boot prints, in order
+
+
+def check_boot(lines, out, min_status, faulted=False, clock_text=""):
     """Checks one boot's output; returns its number of status sentences and their fields."""
     texts = boot_texts(lines, out)
-    if not any(sev == "01" and "clock=hsi" in t and "fallback=1" in t and
-               "fault=hse-not-ready" in t for sev, t in texts):
+    starts = [next((i for i, (_, t) in enumerate(texts) if t.startswith(b)), None)
+              for b in BANNER]
+    if None in starts or starts != sorted(starts):
+        fail(f"incomplete boot banner: want lines starting {BANNER} in this order", out)
+    if clock_text:
+        if not any(sev == "01" and t == clock_text for sev, t in texts):
+            fail(f"no warning {clock_text!r}", out)
+    elif not any(sev == "01" and "clock=hsi" in t and "fallback=1" in t and
+                 "fault=hse-not-ready" in t for sev, t in texts):
         fail("no warning that the clock fell back to the internal oscillator", out)
     if not faulted and any(t.startswith("last-fault") for _, t in texts):
         fail("the firmware reports a fault record", out)

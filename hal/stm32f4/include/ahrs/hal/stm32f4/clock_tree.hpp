@@ -65,6 +65,12 @@ struct ClockConfig {
   std::uint32_t switch_polls = 1'000;
   bool try_hse = true;     ///< false: go straight to the HSI PLL (board without crystal)
   bool enable_css = true;  ///< clock security system: NMI when the crystal stops
+  /// Fault injection for test images only (never on a real board): the crystal path fails with
+  /// this fault without touching the HSE, and the HSI PLL is then set up without waiting for its
+  /// ready flags (PLLRDY, SWS), as if they had come. An emulator without an RCC (QEMU's
+  /// netduinoplus2, whose core runs at 168 MHz) so reaches the tree a crystal-less board reaches:
+  /// HSI through the PLL at 168 MHz, reported as a fall-back. kNone: no injection.
+  ClockFault force_fault = ClockFault::kNone;
 };
 
 /// Configures the clock tree; never hangs (every wait is bounded). Call once, first thing.

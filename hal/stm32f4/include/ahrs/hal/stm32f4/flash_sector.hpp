@@ -30,7 +30,8 @@ class FlashSector final : public hal::FlashPage {
   static constexpr std::uint32_t kEraseBoundMs = 2'000;
   static constexpr std::uint32_t kProgramPolls = 10'000;  ///< byte program: typ. 16 us
 
-  FlashSector(const FlashSectorInfo& info, const ClockTree& tree) : info_(info), tree_(tree) {}
+  /// The wait bounds follow the clock tree as configured when the erase runs (current_clocks()).
+  explicit FlashSector(const FlashSectorInfo& info) : info_(info) {}
 
   /// The sector the linker script reserves for the calibration record.
   static FlashSectorInfo calibration_sector();
@@ -42,7 +43,6 @@ class FlashSector final : public hal::FlashPage {
   Status DoProgram(std::size_t offset, std::span<const std::byte> data) override;
 
   FlashSectorInfo info_;
-  ClockTree tree_;
 };
 
 }  // namespace ahrs::hal::stm32f4

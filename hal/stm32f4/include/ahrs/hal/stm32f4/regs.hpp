@@ -352,10 +352,32 @@ inline constexpr Reg<> kVtor{0xE000'ED08};
 inline constexpr Reg<> kAircr{0xE000'ED0C};
 inline constexpr std::uint32_t kAircrVectKey = 0x05FAu << 16, kAircrSysResetReq = 1u << 2;
 inline constexpr Reg<> kShpr3{0xE000'ED20};  ///< PendSV [23:16], SysTick [31:24] priority
+inline constexpr Reg<> kShcsr{0xE000'ED24};  ///< system handler control and state
 inline constexpr Reg<> kCfsr{0xE000'ED28};
+inline constexpr std::uint32_t kCfsrMmarValid = 1u << 7, kCfsrBfarValid = 1u << 15;
 inline constexpr Reg<> kHfsr{0xE000'ED2C};
+inline constexpr Reg<> kMmfar{0xE000'ED34};  ///< MemManage fault address (CFSR.MMARVALID)
+inline constexpr Reg<> kBfar{0xE000'ED38};   ///< BusFault address (CFSR.BFARVALID)
 inline constexpr Reg<> kCpacr{0xE000'ED88};  ///< CP10/CP11 full access: bits 20..23
 }  // namespace scb
+
+/// Memory protection unit, PMSAv7 (ARM DUI 0553 4.5): 8 regions on the Cortex-M4.
+namespace mpu {
+inline constexpr Reg<> kType{0xE000'ED90};  ///< DREGION [15:8]: number of regions (0: no MPU)
+enum class Ctrl : std::uint32_t {
+  kEnable = 1u << 0,
+  kHfNmiEna = 1u << 1,    ///< keep the MPU on in HardFault and NMI handlers (we leave it 0)
+  kPrivDefEna = 1u << 2,  ///< privileged code sees the default map where no region matches
+};
+inline constexpr Reg<Ctrl> kCtrl{0xE000'ED94};
+inline constexpr Reg<> kRnr{0xE000'ED98};   ///< region number
+inline constexpr Reg<> kRbar{0xE000'ED9C};  ///< region base address (aligned to the size)
+inline constexpr Reg<> kRasr{0xE000'EDA0};  ///< region attributes and size
+inline constexpr std::uint32_t kRasrEnable = 1u << 0;
+using RasrSize = Field<1, 5>;  ///< region size 2^(SIZE+1) bytes, SIZE >= 4 (32 bytes)
+using RasrAp = Field<24, 3>;   ///< access permission: 0 no access for anyone
+inline constexpr std::uint32_t kRasrXn = 1u << 28;  ///< no instruction fetch
+}  // namespace mpu
 
 /// STM32F405 interrupt numbers (RM0090 table 61) of the peripherals this project uses.
 enum class Irq : unsigned {

@@ -8,7 +8,7 @@
 //     interrupt at the wrong times; this check catches that.)
 //
 //   SysTickClock clock;  clock.start(clocks);            // 1 ms interrupt, now_us() to ~1 us
-//   Tim2SampleTimer timer(clock, clocks);
+//   Tim2SampleTimer timer(clock);
 //   ahrs::Status s = timer.start(100, app);              // app.on_tick() at 100 Hz
 //   if (timer.on_systick_fallback()) { /* report */ }
 //
@@ -67,7 +67,8 @@ class Tim2SampleTimer final : public hal::SampleTimer {
   /// moves within a handful of polls; 2000 polls is ~0.1 ms at 168 MHz).
   static constexpr std::uint32_t kCountCheckPolls = 2'000;
 
-  Tim2SampleTimer(SysTickClock& systick, const ClockTree& tree) : systick_(systick), tree_(tree) {}
+  /// The reload follows the clock tree as configured when start() runs (current_clocks()).
+  explicit Tim2SampleTimer(SysTickClock& systick) : systick_(systick) {}
 
   /// Why the ticks come from SysTick (at 1 ms resolution: exact on average, up to 1 ms jitter for
   /// rates that do not divide 1000), or kNone while TIM2 delivers them.
@@ -91,7 +92,6 @@ class Tim2SampleTimer final : public hal::SampleTimer {
   bool tim2_counts();
 
   SysTickClock& systick_;
-  ClockTree tree_;
   void switch_to_systick(Fallback why);
 
   hal::TickHandler* handler_ = nullptr;

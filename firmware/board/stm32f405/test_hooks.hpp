@@ -1,0 +1,61 @@
+// Fault injection for the QEMU test images (tests/firmware/stm32): each image is built from the
+// same sources with one of these defines; the real image (ahrs-fw) has none, and these hooks
+// compile to nothing. Never flash a test image to a board (they have no flash target).
+//
+//   AHRS_FW_TEST_FAULT_AFTER_MS=N     first boot after power-up: `udf` once N ms have passed
+//   AHRS_FW_TEST_CLOCK_FALLBACK       the crystal path fails (ClockConfig::force_fault), so the
+//                                     board runs on the HSI PLL and prints the longest banner
+//   AHRS_FW_TEST_STACK_OVERFLOW_AFTER_MS=N
+//                                     first boot after power-up: a recursion without bound once
+//                                     N ms have passed (the main stack overflows)
+#pragma once
+
+#include <cstdint>
+
+#include "ahrs/hal/stm32f4/clock_tree.hpp"
+#include "board.hpp"
+#include "fault_record.hpp"
+
+namespace ahrs::board {
+
+constexpr hw::ClockConfig test_clock_config() {
+  hw::ClockConfig c{};
+#ifdef AHRS_FW_TEST_CLOCK_FALLBACK
+  c.force_fault = hw::ClockFault::kHseNotReady;
+#endif
+  return c;
+}
+
+#ifdef AHRS_FW_TEST_STACK_OVERFLOW_AFTER_MS
+inline volatile bool g_test_stop_recursion = false;  // never set: keeps the recursion unbounded
+
+/// 16 bytes of stack per level (less than the guard region, so that the overflow must hit it),
+/// and the frame is used after the call (no tail call, no loop).
+[[gnu::noinline]] inline std::uint32_t recurse_without_bound(std::uint32_t depth) {
+  volatile std::uint32_t frame[2];
+  frame[0] = depth;
+  if (g_test_stop_recursion) return frame[0];
+  const std::uint32_t below = recurse_without_bound(depth + 1);
+  asm volatile("" ::"r"(frame) : "memory");
+  return below + frame[0];
+}
+#endif
+
+inline void run_test_hooks([[maybe_unused]] Board& board) {
+#ifdef AHRS_FW_TEST_FAULT_AFTER_MS
+  // The fault handler must record the fault and reset the chip; the next boot reports it and
+  // runs normally.
+  if (g_persistent.boots == 1 && board.clock().millis() >= AHRS_FW_TEST_FAULT_AFTER_MS) {
+    (void)board.uart().drain(1'000'000);
+    asm volatile("udf #0");
+  }
+#endif
+#ifdef AHRS_FW_TEST_STACK_OVERFLOW_AFTER_MS
+  if (g_persistent.boots == 1 && board.clock().millis() >= AHRS_FW_TEST_STACK_OVERFLOW_AFTER_MS) {
+    (void)board.uart().drain(1'000'000);
+    (void)recurse_without_bound(0);
+  }
+#endif
+}
+
+}  // namespace ahrs::board
