@@ -25,6 +25,11 @@ constexpr std::uint32_t get32(const std::array<std::uint8_t, 8>& d, std::size_t 
 }
 
 constexpr std::uint8_t kFlagClockFallback = 0x01;
+constexpr std::uint8_t kFlagSampleGap = 0x02;
+constexpr unsigned kCanStateShift = 4;
+constexpr std::uint8_t kCanStateMask = 0x70;
+constexpr std::uint8_t kFlagsDefined = kFlagClockFallback | kFlagSampleGap | kCanStateMask;
+static_assert(kCanStateCount <= (kCanStateMask >> kCanStateShift) + 1, "can_state fits bits 4-6");
 constexpr std::size_t kCounterOffset = 0;
 constexpr std::size_t kFirstCodeOffset = 2;
 
@@ -35,6 +40,16 @@ static_assert(kFirstCodeOffset + kCodesPerFrame * sizeof(std::uint16_t) == 8,
 static_assert(2 * sizeof(std::uint32_t) == 8, "status 0 and 1: two u32 each");
 static_assert(3 * sizeof(std::uint16_t) + 2 * sizeof(std::uint8_t) == 8,
               "status 2: version, watchdog resets, rate (u16) + calibration state, flags (u8)");
+static_assert(sizeof(BoardStatus::can_sets_dropped) + sizeof(BoardStatus::can_tx_aborted) +
+                      sizeof(BoardStatus::can_bus_off) + sizeof(BoardStatus::can_rx_overruns) ==
+                  8,
+              "status 3: the CAN counters fill 8 bytes");
+static_assert(sizeof(BoardStatus::uart_rx_bytes) + sizeof(BoardStatus::uart_rx_overruns) == 8,
+              "status 4: the UART receive counters fill 8 bytes");
+static_assert(kIdCount == 10 && CanLayout{}.status_id(3) == 0x108 &&
+                  CanLayout{}.command_request_id() == 0x106 &&
+                  CanLayout{}.command_response_id() == 0x107,
+              "the ID table of can_layout.hpp");
 static_assert(sizeof(CalibrationState) == 1 && kCalibrationStateCount <= 256);
 static_assert(std::tuple_size_v<decltype(CanFrame::data)> == 8, "classic CAN: 8 data bytes");
 // get16/put16 are little-endian and inverse to each other.
@@ -72,13 +87,21 @@ std::array<CanFrame, kStatusFrameCount> pack_status(const CanLayout& layout, con
   }
   put32(frames[0].data, 0, s.uptime_s);
   put32(frames[0].data, 4, s.samples);
-  put32(frames[1].data, 0, s.frames_dropped_tx_full);
+  put32(frames[1].data, 0, s.uart_frames_dropped);
   put32(frames[1].data, 4, s.spi_faults);
   put16(frames[2].data, 0, s.firmware_version);  // byte 0 minor, byte 1 major
   put16(frames[2].data, 2, s.watchdog_resets);
   put16(frames[2].data, 4, s.sample_rate_hz);
   frames[2].data[6] = static_cast<std::uint8_t>(s.calibration_state);
-  frames[2].data[7] = s.clock_fallback ? kFlagClockFallback : 0;
+  frames[2].data[7] = static_cast<std::uint8_t>(
+      (s.clock_fallback ? kFlagClockFallback : 0) | (s.sample_gap ? kFlagSampleGap : 0) |
+      (static_cast<unsigned>(s.can_state) << kCanStateShift));
+  put32(frames[3].data, 0, s.can_sets_dropped);
+  put16(frames[3].data, 4, s.can_tx_aborted);
+  frames[3].data[6] = s.can_bus_off;
+  frames[3].data[7] = s.can_rx_overruns;
+  put32(frames[4].data, 0, s.uart_rx_bytes);
+  put32(frames[4].data, 4, s.uart_rx_overruns);
   return frames;
 }
 
@@ -89,19 +112,20 @@ Status unpack_status(const CanLayout& layout, const CanFrame& frame, BoardStatus
   if (frame.dlc != 8) {
     return StatusCode::kInvalidArgument;
   }
-  const std::size_t which = frame.id - layout.status_id(0);
   const auto& d = frame.data;
-  switch (which) {
+  switch (status_index(layout, frame.id)) {
     case 0:
       into.uptime_s = get32(d, 0);
       into.samples = get32(d, 4);
       break;
     case 1:
-      into.frames_dropped_tx_full = get32(d, 0);
+      into.uart_frames_dropped = get32(d, 0);
       into.spi_faults = get32(d, 4);
       break;
-    default:
-      if (d[6] >= kCalibrationStateCount || (d[7] & ~kFlagClockFallback) != 0) {
+    case 2: {
+      const unsigned can_state = (d[7] & kCanStateMask) >> kCanStateShift;
+      if (d[6] >= kCalibrationStateCount || (d[7] & ~kFlagsDefined) != 0 ||
+          can_state >= kCanStateCount) {
         return StatusCode::kOutOfRange;
       }
       into.firmware_version = get16(d, 0);
@@ -109,6 +133,19 @@ Status unpack_status(const CanLayout& layout, const CanFrame& frame, BoardStatus
       into.sample_rate_hz = get16(d, 4);
       into.calibration_state = static_cast<CalibrationState>(d[6]);
       into.clock_fallback = (d[7] & kFlagClockFallback) != 0;
+      into.sample_gap = (d[7] & kFlagSampleGap) != 0;
+      into.can_state = static_cast<CanState>(can_state);
+      break;
+    }
+    case 3:
+      into.can_sets_dropped = get32(d, 0);
+      into.can_tx_aborted = get16(d, 4);
+      into.can_bus_off = d[6];
+      into.can_rx_overruns = d[7];
+      break;
+    default:
+      into.uart_rx_bytes = get32(d, 0);
+      into.uart_rx_overruns = get32(d, 4);
       break;
   }
   return Status::Ok();

@@ -13,6 +13,8 @@ constexpr char kGpstsId[] = "GPSTS";
 constexpr std::size_t kIdLength = 5;
 // buf_ index of the first value: "$GPADC," is 7 bytes.
 constexpr std::size_t kFirstValue = 1 + kIdLength + 1;
+static_assert(kMaxStatusLength - 6 <= kMaxBodyLength,
+              "the longest status sentence ('$' + body + \"*hh\\r\\n\") fits the decoder");
 
 // Bytes that end the fast path of the body loop.
 constexpr std::array<bool, 256> make_special() {

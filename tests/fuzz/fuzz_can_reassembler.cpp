@@ -70,7 +70,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (s.ok()) {
       check(is_status_id(layout, f.id) && f.dlc == 8);
       const auto again = pack_status(layout, st);
-      check(again[f.id - layout.status_id(0)] == f);
+      check(again[status_index(layout, f.id)] == f);
     } else {
       check(!is_status_id(layout, f.id) || f.dlc != 8 || f.id == layout.status_id(2));
     }

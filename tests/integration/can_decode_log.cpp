@@ -7,9 +7,11 @@
 //
 // Output, one line per decoded item:
 //   {"set":COUNTER,"codes":[c0,...,c8]}                        a completed sample set
-//   {"status":ID,"uptime_s":..,"samples":..,"frames_dropped_tx_full":..,"spi_faults":..,
+//   {"status":ID,"uptime_s":..,"samples":..,"uart_frames_dropped":..,"spi_faults":..,
 //    "firmware_major":..,"firmware_minor":..,"watchdog_resets":..,"sample_rate_hz":..,
-//    "calibration_state":..,"clock_fallback":..}               after each status frame
+//    "calibration_state":..,"clock_fallback":..,"sample_gap":..,"can_state":..,
+//    "can_sets_dropped":..,"can_tx_aborted":..,"can_bus_off":..,"can_rx_overruns":..,
+//    "uart_rx_bytes":..,"uart_rx_overruns":..}                 after each status frame
 //   {"counters":{...}}                                        the reassembler's counters, last
 // Exit code 0; 2 for an unreadable file or a malformed line (with its number).
 #include <cstdint>
@@ -115,14 +117,19 @@ int main(int argc, char** argv) {
     if (ahrs::proto::is_status_id(layout, f.id)) {
       if (ahrs::proto::unpack_status(layout, f, status).ok()) {
         std::printf(
-            "{\"status\":%u,\"uptime_s\":%u,\"samples\":%u,\"frames_dropped_tx_full\":%u,"
+            "{\"status\":%u,\"uptime_s\":%u,\"samples\":%u,\"uart_frames_dropped\":%u,"
             "\"spi_faults\":%u,\"firmware_major\":%u,\"firmware_minor\":%u,"
             "\"watchdog_resets\":%u,\"sample_rate_hz\":%u,\"calibration_state\":%u,"
-            "\"clock_fallback\":%u}\n",
-            f.id, status.uptime_s, status.samples, status.frames_dropped_tx_full, status.spi_faults,
+            "\"clock_fallback\":%u,\"sample_gap\":%u,\"can_state\":%u,"
+            "\"can_sets_dropped\":%u,\"can_tx_aborted\":%u,\"can_bus_off\":%u,"
+            "\"can_rx_overruns\":%u,\"uart_rx_bytes\":%u,\"uart_rx_overruns\":%u}\n",
+            f.id, status.uptime_s, status.samples, status.uart_frames_dropped, status.spi_faults,
             status.firmware_version >> 8, status.firmware_version & 0xFFu, status.watchdog_resets,
             status.sample_rate_hz, static_cast<unsigned>(status.calibration_state),
-            status.clock_fallback ? 1u : 0u);
+            status.clock_fallback ? 1u : 0u, status.sample_gap ? 1u : 0u,
+            static_cast<unsigned>(status.can_state), status.can_sets_dropped,
+            unsigned{status.can_tx_aborted}, unsigned{status.can_bus_off},
+            unsigned{status.can_rx_overruns}, status.uart_rx_bytes, status.uart_rx_overruns);
       }
       continue;
     }

@@ -29,11 +29,14 @@ DBC = os.path.join(e2e.SOURCE_DIR, "common", "dbc", "ahrs.dbc")
 BASE = 0x100
 CHANNELS = [("AHRS_ACCEL", "Accel"), ("AHRS_GYRO", "Gyro"), ("AHRS_MAG", "Mag")]
 STATUS_SIGNALS = {
-    "UptimeS": "uptime_s", "Samples": "samples", "FramesDroppedTxFull": "frames_dropped_tx_full",
+    "UptimeS": "uptime_s", "Samples": "samples", "UartFramesDropped": "uart_frames_dropped",
     "SpiFaults": "spi_faults", "FirmwareMinor": "firmware_minor",
     "FirmwareMajor": "firmware_major", "WatchdogResets": "watchdog_resets",
     "SampleRateHz": "sample_rate_hz", "CalibrationState": "calibration_state",
-    "ClockFallback": "clock_fallback"}
+    "ClockFallback": "clock_fallback", "SampleGap": "sample_gap", "CanState": "can_state",
+    "CanSetsDropped": "can_sets_dropped", "CanTxAborted": "can_tx_aborted",
+    "CanBusOff": "can_bus_off", "CanRxOverruns": "can_rx_overruns",
+    "UartRxBytes": "uart_rx_bytes", "UartRxOverruns": "uart_rx_overruns"}
 
 
 def main():
@@ -47,11 +50,11 @@ def main():
 
     db = canmatrix.formats.loadp_flat(DBC)
     names = {f.arbitration_id.id: f.name for f in db.frames}
-    e2e.check(sorted(names) == list(range(BASE, BASE + 6)),
-              f"the DBC describes IDs {sorted(hex(i) for i in names)}, expected 0x100..0x105")
+    e2e.check(sorted(names) == list(range(BASE, BASE + 10)),
+              f"the DBC describes IDs {sorted(hex(i) for i in names)}, expected 0x100..0x109")
 
     bus = can.Bus(interface="socketcan", channel=e2e.CAN_IFACE, receive_own_messages=False,
-                  can_filters=[{"can_id": BASE, "can_mask": 0x7F8, "extended": False}])
+                  can_filters=[{"can_id": BASE, "can_mask": 0x7F0, "extended": False}])
     board = e2e.Proc("board", [a.board, "--scenario", "cart", "--can", e2e.CAN_IFACE,
                                "--duration", a.duration], w)
     frames = []

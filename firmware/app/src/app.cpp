@@ -2,6 +2,7 @@
 #include "ahrs/fw/app.hpp"
 
 #include <algorithm>
+#include <array>
 
 #include "ahrs/common/can_layout.hpp"
 #include "ahrs/common/gpadc.hpp"
@@ -44,6 +45,8 @@ Status App::start() {
   ++tx_.watchdog_kicks;
 
   start_us_ = hal_.clock.now_us();
+  last_tick_us32_.store(static_cast<std::uint32_t>(start_us_),
+                        std::memory_order_relaxed);  // the grid starts here
   last_kick_us_ = start_us_;
   next_status_us_ = start_us_ + std::uint64_t{config_.status_period_ms} * 1000;
   ticks_at_last_kick_ = ticks_.load(std::memory_order_relaxed);
@@ -55,6 +58,7 @@ Status App::start() {
 void App::on_tick() {
   const std::uint32_t tick = ticks_.load(std::memory_order_relaxed);
   ticks_.store(tick + 1, std::memory_order_relaxed);
+  last_tick_us32_.store(static_cast<std::uint32_t>(hal_.clock.now_us()), std::memory_order_relaxed);
 
   RawSample sample{};
   const AdcReadReport report = adc_.read(sample);
@@ -91,23 +95,52 @@ std::size_t App::poll() {
 
   const std::uint64_t now = hal_.clock.now_us();
   if (started_ && now >= next_status_us_) {
-    send_status(now);
+    take_status();
     const std::uint64_t period = std::uint64_t{config_.status_period_ms} * 1000;
     next_status_us_ += period;
     if (next_status_us_ <= now) next_status_us_ = now + period;  // fell behind: no burst
   }
+  send_pending_status();
+  service_receive();
+  kick_watchdog(now);
+  return handled;
+}
 
+void App::kick_watchdog(std::uint64_t now_us) {
   // Kick on the cadence, and only while the sample timer is alive: a stopped timer or a stuck
   // tick lets the watchdog reset the board.
   const std::uint32_t ticks = ticks_.load(std::memory_order_relaxed);
-  if (started_ && now - last_kick_us_ >= std::uint64_t{config_.watchdog_kick_ms} * 1000 &&
+  if (started_ && now_us - last_kick_us_ >= std::uint64_t{config_.watchdog_kick_ms} * 1000 &&
       ticks != ticks_at_last_kick_) {
     hal_.watchdog.kick();
     ++tx_.watchdog_kicks;
-    last_kick_us_ = now;
+    last_kick_us_ = now_us;
     ticks_at_last_kick_ = ticks;
   }
-  return handled;
+}
+
+void App::service_receive() {
+  // The command channel (board-control issue) will parse these; for now they are counted.
+  if (hal_.uart_rx != nullptr) {
+    std::array<std::byte, 64> buf{};
+    for (int i = 0; i < 4; ++i) {  // bounded: at most 256 bytes per poll
+      const Result<std::size_t> n = hal_.uart_rx->read(buf, 0);
+      if (!n.ok() || *n == 0) break;
+      tx_.uart_rx_bytes += static_cast<std::uint32_t>(*n);
+    }
+  }
+  if (hal_.can != nullptr && config_.can_enabled) {
+    const std::uint32_t command_id = proto::CanLayout{config_.can_base_id}.command_request_id();
+    for (int i = 0; i < 4; ++i) {  // FIFO 0 holds 3; drain it every poll
+      const Result<hal::CanFrame> f = hal_.can->receive(0);
+      if (!f.ok()) break;
+      if (!f->extended && !f->remote && f->id == command_id) {
+        ++tx_.can_rx_commands;
+      } else {
+        ++tx_.can_rx_foreign;
+      }
+    }
+  }
 }
 
 void App::send_sample(const Queued& q) {
@@ -138,8 +171,14 @@ void App::send_uart_sample(const Queued& q) {
   }
 }
 
+bool App::can_sending() const {
+  // Listen-only (clock fall-back): off the bus by design, nothing is sent and nothing dropped.
+  return hal_.can != nullptr && config_.can_enabled &&
+         hal_.can->state() != hal::CanBusState::kListenOnly;
+}
+
 void App::send_can_sample(const Queued& q) {
-  if (hal_.can == nullptr || !config_.can_enabled) return;
+  if (!can_sending()) return;
   const proto::CanLayout layout{config_.can_base_id};
   const auto frames =
       proto::pack_sample(layout, q.sample, static_cast<std::uint16_t>(q.counter & 0xFFFFU));
@@ -156,61 +195,124 @@ void App::send_can_sample(const Queued& q) {
   }
 }
 
+proto::CanState App::can_state() const {
+  if (hal_.can == nullptr || !config_.can_enabled) return proto::CanState::kOff;
+  switch (hal_.can->state()) {
+    case hal::CanBusState::kErrorActive:
+      return proto::CanState::kErrorActive;
+    case hal::CanBusState::kErrorPassive:
+      return proto::CanState::kErrorPassive;
+    case hal::CanBusState::kBusOff:
+      return proto::CanState::kBusOff;
+    case hal::CanBusState::kListenOnly:
+      return proto::CanState::kListenOnly;
+  }
+  return proto::CanState::kOff;
+}
+
 proto::BoardStatus App::board_status() const {
   const AppCounters c = counters();
   proto::BoardStatus s;
   s.uptime_s = static_cast<std::uint32_t>((hal_.clock.now_us() - start_us_) / 1'000'000);
   s.samples = c.samples;
-  s.frames_dropped_tx_full = c.uart_frames_dropped + c.can_sets_dropped;
+  s.uart_frames_dropped = c.uart_frames_dropped;
   s.spi_faults = c.spi_faults;
   s.firmware_version = proto::make_firmware_version(kFirmwareVersionMajor, kFirmwareVersionMinor);
   s.watchdog_resets = config_.watchdog_resets;
   s.sample_rate_hz = static_cast<std::uint16_t>(config_.sample_rate_hz);
   s.calibration_state = cal_.state();
   s.clock_fallback = hal_.clock.source() == hal::ClockSource::kInternalFallback;
+  s.sample_gap = gap_pending_;
+  s.can_state = can_state();
+  s.can_sets_dropped = c.can_sets_dropped;
+  if (hal_.can != nullptr && config_.can_enabled) {
+    const hal::CanCounters cc = hal_.can->counters();  // the wire fields wrap at their width
+    s.can_tx_aborted = static_cast<std::uint16_t>(cc.tx_aborted);
+    s.can_bus_off = static_cast<std::uint8_t>(cc.bus_off_events);
+    s.can_rx_overruns = static_cast<std::uint8_t>(cc.rx_overruns);
+  }
+  s.uart_rx_bytes = c.uart_rx_bytes;
+  s.uart_rx_overruns = hal_.uart_rx != nullptr ? hal_.uart_rx->bytes_lost() : 0;
   return s;
 }
 
-void App::send_status(std::uint64_t /*now_us*/) {
-  const proto::BoardStatus st = board_status();
-  bool sent = false;
-  bool dropped = false;
-  if (hal_.uart != nullptr && config_.uart_status) {
-    char buf[proto::kMaxStatusLength];
-    const std::size_t n = proto::encode_status(st, buf);
-    if (n != 0 && hal_.uart->write_space() >= n) {
-      const Result<std::size_t> w = hal_.uart->write(as_bytes(buf, n));
-      if (w.ok() && *w == n) {
-        sent = true;
-      } else {
-        dropped = true;
-        if (!w.ok()) ++tx_.uart_write_errors;
-      }
-    } else {
-      dropped = true;
-    }
+void App::take_status() {
+  // A status still waiting for room is replaced: it counts as dropped on its link.
+  if (uart_status_pending_) ++tx_.status_dropped;
+  if (can_status_pending_) ++tx_.status_dropped;
+  status_ = board_status();
+  uart_status_pending_ = hal_.uart != nullptr && config_.uart_status;
+  can_status_pending_ = can_sending();
+}
+
+void App::send_pending_status() {
+  bool carried = false;  // a status carrying sample_gap went out on a link
+  if (uart_status_pending_ && send_uart_status()) {
+    uart_status_pending_ = false;
+    carried = true;
   }
-  if (hal_.can != nullptr && config_.can_enabled) {
-    const auto frames = proto::pack_status(proto::CanLayout{config_.can_base_id}, st);
-    if (hal_.can->tx_space() >= frames.size()) {
-      for (const proto::CanFrame& f : frames) {
-        if (!hal_.can->send(hal::to_hal(f)).ok()) {
-          dropped = true;
-          break;
-        }
-        ++tx_.can_frames_sent;
-      }
-      sent = true;
-    } else {
-      dropped = true;
-    }
+  if (can_status_pending_ && send_can_status()) {
+    can_status_pending_ = false;
+    carried = true;
   }
-  if (sent) ++tx_.status_sent;
-  if (dropped) ++tx_.status_dropped;
+  if (carried && status_.sample_gap) gap_pending_ = false;
+}
+
+bool App::send_uart_status() {
+  char buf[proto::kMaxStatusLength];
+  const std::size_t n = proto::encode_status(status_, buf);
+  if (n == 0 || hal_.uart->write_space() < n) return false;  // retried on the next poll
+  const Result<std::size_t> w = hal_.uart->write(as_bytes(buf, n));
+  if (w.ok() && *w == n) {
+    ++tx_.status_sent;
+  } else {
+    ++tx_.status_dropped;  // refused or torn: not retried
+    if (!w.ok()) ++tx_.uart_write_errors;
+  }
+  return true;
+}
+
+bool App::send_can_status() {
+  const auto frames = proto::pack_status(proto::CanLayout{config_.can_base_id}, status_);
+  if (hal_.can->tx_space() < frames.size()) return false;  // retried on the next poll
+  for (const proto::CanFrame& f : frames) {
+    if (!hal_.can->send(hal::to_hal(f)).ok()) {
+      ++tx_.status_dropped;  // refused part-way: the host sees an incomplete status
+      return true;
+    }
+    ++tx_.can_frames_sent;
+  }
+  ++tx_.status_sent;
+  return true;
 }
 
 Status App::store_calibration(const cal::Calibration& calibration) {
-  return cal_.store(hal_.flash, calibration);
+  // The erase stalls the chip (every interrupt waits): stop the ticks rather than lose them
+  // unseen, then skip the ones that did not happen.
+  const bool sampling = started_;
+  if (sampling) hal_.timer.stop();
+  const Status stored = cal_.store(hal_.flash, calibration);
+  if (sampling) {
+    skip_ticks();
+    if (Status s = hal_.timer.start(config_.sample_rate_hz, *this); !s.ok()) return s;
+  }
+  return stored;
+}
+
+void App::skip_ticks() {
+  // The timer restarts now, its first tick one period from now. The ticks of the old grid
+  // between the last one taken and that one did not happen: skip their numbers, so that every
+  // counter stays at its time (to within one period) on the board's clock.
+  const std::uint32_t period_us = 1'000'000 / config_.sample_rate_hz;
+  const std::uint32_t since_last_us = static_cast<std::uint32_t>(hal_.clock.now_us()) -
+                                      last_tick_us32_.load(std::memory_order_relaxed);
+  const std::uint64_t slots =
+      (std::uint64_t{since_last_us} + period_us + period_us / 2) / period_us;
+  if (slots <= 1) return;
+  const auto skipped = static_cast<std::uint32_t>(slots - 1);
+  ticks_.store(ticks_.load(std::memory_order_relaxed) + skipped, std::memory_order_relaxed);
+  tx_.samples_skipped += skipped;
+  gap_pending_ = true;
 }
 
 AppCounters App::counters() const {

@@ -16,6 +16,20 @@ void FakeClock::advance_us(std::uint64_t dt_us, const std::function<void()>& aft
   now_ = end;
 }
 
+void FakeClock::stall_us(std::uint64_t dt_us) {
+  const std::uint64_t end = now_ + dt_us;
+  std::uint64_t due = 0;
+  while (timer_ != nullptr && timer_->handler_ != nullptr && timer_->next_tick_us() <= end) {
+    ++timer_->k_;
+    ++due;
+  }
+  now_ = end;
+  if (due == 0) return;
+  timer_->lost_ += due - 1;
+  ++timer_->fired_;
+  timer_->handler_->on_tick();
+}
+
 Status FakeTimer::DoStart(std::uint32_t rate_hz, TickHandler& handler) {
   if (max_rate_ != 0 && rate_hz > max_rate_) return StatusCode::kInvalidArgument;
   rate_hz_ = rate_hz;

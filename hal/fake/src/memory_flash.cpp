@@ -11,6 +11,7 @@ Status MemoryFlash::DoRead(std::size_t offset, std::span<std::byte> out) const {
 
 Status MemoryFlash::DoErase() {
   if (!erase_status_.ok()) return erase_status_;
+  if (stall_clock_ != nullptr) stall_clock_->stall_us(stall_us_);
   std::fill(mem_.begin(), mem_.end(), kFlashErased);
   ++erases_;
   return Status::Ok();

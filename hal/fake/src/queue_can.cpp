@@ -14,7 +14,10 @@ std::vector<CanFrame> QueueCan::drain(std::size_t n) {
 }
 
 Status QueueCan::DoSend(const CanFrame& frame) {
-  if (state_ == CanBusState::kBusOff) return StatusCode::kUnavailable;
+  // Bus-off: off the bus; listen-only: a silent controller never starts a transmission.
+  if (state_ == CanBusState::kBusOff || state_ == CanBusState::kListenOnly) {
+    return StatusCode::kUnavailable;
+  }
   if (tx_.size() >= capacity_) return StatusCode::kResourceExhausted;
   tx_.push_back(frame);
   all_.push_back(frame);

@@ -81,8 +81,9 @@ Status Tim2SampleTimer::DoStart(std::uint32_t rate_hz, hal::TickHandler& handler
   phase_ = 0;
   window_ticks_ = 0;
   window_ms_ = 0;
-  // A window of >= 100 ms and >= 2 periods, so that the expected count is >= 2.
-  window_len_ms_ = 2000 / rate_hz > 100 ? 2000 / rate_hz : 100;
+  // A window of >= 200 ms and >= 20 periods: the phase of the window moves the count by one,
+  // 5 % at most, well inside the +-20 % the check allows.
+  window_len_ms_ = 20'000 / rate_hz > 200 ? 20'000 / rate_hz : 200;
   window_expected_ = static_cast<std::uint32_t>(std::uint64_t{rate_hz} * window_len_ms_ / 1000);
   g_tim2 = this;
 
@@ -153,7 +154,9 @@ void Tim2SampleTimer::on_millisecond() {
     const std::uint32_t seen = window_ticks_;
     window_ticks_ = 0;
     window_ms_ = 0;
-    if (2 * seen < window_expected_ || seen > 2 * window_expected_ + 1) {
+    // A rate off by more than 20 % (e.g. TIM2 clocked from something else than the tree says)
+    // would mislabel the time of every sample: the host takes dt from the configured rate.
+    if (5 * seen < 4 * window_expected_ || 5 * seen > 6 * window_expected_ + 5) {
       bad_window_ticks_ = seen;
       switch_to_systick(Fallback::kWrongRate);
     }

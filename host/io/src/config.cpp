@@ -192,7 +192,7 @@ bool apply_table(const Ctx& c, const toml::table& root, const std::string& base_
                      "wait_for_device"}) ||
         !get_string(c, *t, p, "serial", o.serial) ||
         !get_int(c, *t, p, "baud", 9600, 4000000, o.baud) || !get_string(c, *t, p, "can", o.can) ||
-        !get_int(c, *t, p, "can_base_id", 0, 0x7FA, o.can_base_id) ||
+        !get_int(c, *t, p, "can_base_id", 0, 0x7F6, o.can_base_id) ||
         !get_number(c, *t, p, "rate_hz", 0.1, 10000.0, o.rate_hz) ||
         !get_bool(c, *t, p, "adopt_board_rate", o.adopt_board_rate) ||
         !get_bool(c, *t, p, "wait_for_device", o.wait_for_device)) {

@@ -260,7 +260,7 @@ std::unique_ptr<FrameSource> open_serial_source(const std::string& path, std::ui
 std::unique_ptr<FrameSource> open_can_source(const std::string& interface, std::uint16_t base_id,
                                              bool wait, std::string& error) {
   if (!proto::CanLayout{base_id}.validate().ok()) {
-    error = "CAN base ID out of range (base + 5 must be <= 0x7FF)";
+    error = "CAN base ID out of range (base + 9 must be <= 0x7FF)";
     return nullptr;
   }
   auto s = std::make_unique<CanSource>(interface, base_id);

@@ -60,7 +60,7 @@ std::optional<Pipeline> Pipeline::create(const PipelineConfig& config, std::stri
     return std::nullopt;
   }
   if (!config.can_layout.validate().ok()) {
-    error = "CAN base ID leaves no room for six 11-bit IDs (base + 5 must be <= 0x7FF)";
+    error = "CAN base ID leaves no room for ten 11-bit IDs (base + 9 must be <= 0x7FF)";
     return std::nullopt;
   }
   auto filter = est::AnyFilter::make(config.filter, config.filter_config);
@@ -95,7 +95,7 @@ void Pipeline::on_bytes(std::int64_t t_us, std::span<const char> bytes) {
   proto::Message m;
   while (decoder_.poll(bytes, m)) {
     if (m.kind == proto::MessageKind::kStatus) {
-      handle_status(m.status);
+      handle_status(m.status, true);
     } else {
       const InputForm form =
           m.frame.form == proto::FrameForm::kPaper ? InputForm::kPaper : InputForm::kChecked;
@@ -119,9 +119,13 @@ void Pipeline::on_can(std::int64_t t_us, const hal::CanFrame& frame, bool error_
     ++stats_.can_foreign;
     return;
   }
+  if (proto::is_command_id(layout, frame.id)) {
+    ++stats_.can_command;
+    return;
+  }
   if (proto::is_status_id(layout, frame.id)) {
     if (proto::unpack_status(layout, f, can_status_).ok()) {
-      handle_status(can_status_);
+      handle_status(can_status_, frame.id == layout.status_id(2));
     } else {
       ++stats_.can_status_bad;
     }
@@ -145,8 +149,9 @@ void Pipeline::finish() {
   }
 }
 
-void Pipeline::handle_status(const proto::BoardStatus& s) {
+void Pipeline::handle_status(const proto::BoardStatus& s, bool flags_seen) {
   ++stats_.status_messages;
+  if (flags_seen && s.sample_gap) ++stats_.board_gaps;
   board_status_ = s;
   if (cfg_.adopt_board_rate && s.sample_rate_hz > 0 &&
       static_cast<double>(s.sample_rate_hz) != rate_hz_) {

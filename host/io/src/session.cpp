@@ -250,6 +250,7 @@ std::string Session::status_line() const {
   if (!causes.empty()) s += " (" + causes + ")";
   s += " | garbage bytes " + std::to_string(d.garbage_bytes);
   s += " | lost " + std::to_string(p.lost);
+  if (p.board_gaps > 0) s += " (board gaps " + std::to_string(p.board_gaps) + ")";
   char rate[48];
   std::snprintf(rate, sizeof rate, " | %.1f Hz", rate_hz_);
   s += rate;

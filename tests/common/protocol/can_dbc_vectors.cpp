@@ -50,15 +50,34 @@ void emit_sample(double t, const ahrs::RawSample& s, std::uint16_t counter) {
 void emit_status(double t, const BoardStatus& s) {
   const auto frames = ahrs::proto::pack_status({}, s);
   emit(t, frames[0], {{"UptimeS", s.uptime_s}, {"Samples", s.samples}});
-  emit(t, frames[1],
-       {{"FramesDroppedTxFull", s.frames_dropped_tx_full}, {"SpiFaults", s.spi_faults}});
+  emit(t, frames[1], {{"UartFramesDropped", s.uart_frames_dropped}, {"SpiFaults", s.spi_faults}});
   emit(t, frames[2],
        {{"FirmwareMinor", s.firmware_version & 0xFFu},
         {"FirmwareMajor", s.firmware_version >> 8u},
         {"WatchdogResets", s.watchdog_resets},
         {"SampleRateHz", s.sample_rate_hz},
         {"CalibrationState", static_cast<unsigned long>(s.calibration_state)},
-        {"ClockFallback", s.clock_fallback ? 1ul : 0ul}});
+        {"ClockFallback", s.clock_fallback ? 1ul : 0ul},
+        {"SampleGap", s.sample_gap ? 1ul : 0ul},
+        {"CanState", static_cast<unsigned long>(s.can_state)}});
+  emit(t, frames[3],
+       {{"CanSetsDropped", s.can_sets_dropped},
+        {"CanTxAborted", s.can_tx_aborted},
+        {"CanBusOff", s.can_bus_off},
+        {"CanRxOverruns", s.can_rx_overruns}});
+  emit(t, frames[4], {{"UartRxBytes", s.uart_rx_bytes}, {"UartRxOverruns", s.uart_rx_overruns}});
+}
+
+/// The command channel's IDs are reserved (its layout comes with the board-control issue): the
+/// DBC holds both messages with DLC 8 and no signals yet.
+void emit_reserved(double t) {
+  const ahrs::proto::CanLayout layout{};
+  for (std::uint32_t id : {layout.command_request_id(), layout.command_response_id()}) {
+    CanFrame f;
+    f.id = id;
+    f.dlc = 8;
+    emit(t, f, {});
+  }
 }
 
 }  // namespace
@@ -95,26 +114,43 @@ int main() {
   BoardStatus mx;
   mx.uptime_s = 0xFFFFFFFFu;
   mx.samples = 0xFFFFFFFFu;
-  mx.frames_dropped_tx_full = 0xFFFFFFFFu;
+  mx.uart_frames_dropped = 0xFFFFFFFFu;
   mx.spi_faults = 0xFFFFFFFFu;
   mx.firmware_version = 0xFFFF;
   mx.watchdog_resets = 0xFFFF;
   mx.sample_rate_hz = 0xFFFF;
   mx.calibration_state = ahrs::proto::CalibrationState::kBadVersion;
   mx.clock_fallback = true;
+  mx.sample_gap = true;
+  mx.can_state = ahrs::proto::CanState::kListenOnly;
+  mx.can_sets_dropped = 0xFFFFFFFFu;
+  mx.can_tx_aborted = 0xFFFF;
+  mx.can_bus_off = 0xFF;
+  mx.can_rx_overruns = 0xFF;
+  mx.uart_rx_bytes = 0xFFFFFFFFu;
+  mx.uart_rx_overruns = 0xFFFFFFFFu;
   emit_status(2.0, mx);
+  emit_reserved(2.5);
   std::uniform_int_distribution<std::uint32_t> u32;
   for (int i = 0; i < 16; ++i) {
     BoardStatus r;
     r.uptime_s = u32(rng);
     r.samples = u32(rng);
-    r.frames_dropped_tx_full = u32(rng);
+    r.uart_frames_dropped = u32(rng);
     r.spi_faults = u32(rng);
     r.firmware_version = static_cast<std::uint16_t>(u16(rng));
     r.watchdog_resets = static_cast<std::uint16_t>(u16(rng));
     r.sample_rate_hz = static_cast<std::uint16_t>(u16(rng));
     r.calibration_state = static_cast<ahrs::proto::CalibrationState>(u16(rng) % 4);
     r.clock_fallback = (u16(rng) & 1) != 0;
+    r.sample_gap = (u16(rng) & 1) != 0;
+    r.can_state = static_cast<ahrs::proto::CanState>(u16(rng) % ahrs::proto::kCanStateCount);
+    r.can_sets_dropped = u32(rng);
+    r.can_tx_aborted = static_cast<std::uint16_t>(u16(rng));
+    r.can_bus_off = static_cast<std::uint8_t>(u16(rng));
+    r.can_rx_overruns = static_cast<std::uint8_t>(u16(rng));
+    r.uart_rx_bytes = u32(rng);
+    r.uart_rx_overruns = u32(rng);
     emit_status(3.0 + i, r);
   }
   return 0;

@@ -57,23 +57,37 @@ TEST(CanLayout, IdsAndFilters) {
   EXPECT_EQ(l.sample_id(0), 0x200u);
   EXPECT_EQ(l.status_id(0), 0x203u);
   EXPECT_EQ(l.status_id(2), 0x205u);
+  EXPECT_EQ(l.command_request_id(), 0x206u);  // reserved: the command channel
+  EXPECT_EQ(l.command_response_id(), 0x207u);
+  EXPECT_EQ(l.status_id(3), 0x208u);
+  EXPECT_EQ(l.status_id(4), 0x209u);
   EXPECT_FALSE(is_ours(l, 0x1FF));
   EXPECT_TRUE(is_ours(l, 0x200));
-  EXPECT_TRUE(is_ours(l, 0x205));
-  EXPECT_FALSE(is_ours(l, 0x206));
+  EXPECT_TRUE(is_ours(l, 0x209));
+  EXPECT_FALSE(is_ours(l, 0x20A));
   EXPECT_FALSE(is_ours(l, 0x200 | kCanEffFlag));
   EXPECT_FALSE(is_ours(l, 0x200 | kCanRtrFlag));
   EXPECT_TRUE(is_sample_id(l, 0x202));
   EXPECT_FALSE(is_sample_id(l, 0x203));
-  EXPECT_TRUE(is_status_id(l, 0x203));
-  EXPECT_TRUE(CanLayout{0x7FA}.validate().ok());
-  EXPECT_EQ(CanLayout{0x7FB}.validate().code(), StatusCode::kOutOfRange);
+  for (std::uint32_t id : {0x203u, 0x204u, 0x205u, 0x208u, 0x209u}) {
+    EXPECT_TRUE(is_status_id(l, id)) << id;
+    EXPECT_EQ(l.status_id(status_index(l, id)), id);
+  }
+  for (std::uint32_t id : {0x206u, 0x207u}) {
+    EXPECT_TRUE(is_command_id(l, id));
+    EXPECT_FALSE(is_status_id(l, id));
+    EXPECT_FALSE(is_sample_id(l, id));
+  }
+  EXPECT_FALSE(is_command_id(l, 0x205));
+  EXPECT_FALSE(is_status_id(l, 0x20A));
+  EXPECT_TRUE(CanLayout{0x7F6}.validate().ok());
+  EXPECT_EQ(CanLayout{0x7F7}.validate().code(), StatusCode::kOutOfRange);
   EXPECT_TRUE(CanLayout{0}.validate().ok());
 }
 
 TEST(CanLayout, RandomRoundTripsInOrder) {
   std::mt19937 rng(1);
-  for (std::uint16_t base : {0x000, 0x100, 0x3F0, 0x7FA}) {
+  for (std::uint16_t base : {0x000, 0x100, 0x3F0, 0x7F6}) {
     CanReassembler r(CanLayout{base});
     auto c = static_cast<std::uint16_t>(rng());  // consecutive counters from a random start
     for (int i = 0; i < 3000; ++i, ++c) {
@@ -200,11 +214,16 @@ TEST(CanLayout, ForeignAndMalformedFramesAreCounted) {
   CanFrame other = f[0];
   other.id = 0x0FF;
   const auto status = pack_status(r.layout(), BoardStatus{});
-  const auto out = push_all(r, {ext, rtr, shortf, other, status[0], status[1], status[2]});
+  std::vector<CanFrame> in{ext, rtr, shortf, other};
+  in.insert(in.end(), status.begin(), status.end());
+  CanFrame command = f[0];
+  command.id = r.layout().command_request_id();
+  in.push_back(command);
+  const auto out = push_all(r, in);
   EXPECT_TRUE(out.empty());
-  EXPECT_EQ(r.counters().foreign_id, 6u);
+  EXPECT_EQ(r.counters().foreign_id, 4u + kStatusFrameCount);
   EXPECT_EQ(r.counters().bad_dlc, 1u);
-  EXPECT_EQ(r.counters().frames, 7u);
+  EXPECT_EQ(r.counters().frames, 5u + kStatusFrameCount);
   EXPECT_EQ(push_all(r, {f[0], f[1], f[2]}).size(), 1u);
 }
 
@@ -258,13 +277,21 @@ TEST(CanLayout, StatusRoundTrip) {
     BoardStatus s;
     s.uptime_s = static_cast<std::uint32_t>(rng());
     s.samples = static_cast<std::uint32_t>(rng());
-    s.frames_dropped_tx_full = static_cast<std::uint32_t>(rng());
+    s.uart_frames_dropped = static_cast<std::uint32_t>(rng());
     s.spi_faults = static_cast<std::uint32_t>(rng());
     s.firmware_version = static_cast<std::uint16_t>(rng());
     s.watchdog_resets = static_cast<std::uint16_t>(rng());
     s.sample_rate_hz = static_cast<std::uint16_t>(rng());
     s.calibration_state = static_cast<CalibrationState>(rng() % kCalibrationStateCount);
     s.clock_fallback = rng() % 2;
+    s.sample_gap = rng() % 2;
+    s.can_state = static_cast<CanState>(rng() % kCanStateCount);
+    s.can_sets_dropped = static_cast<std::uint32_t>(rng());
+    s.can_tx_aborted = static_cast<std::uint16_t>(rng());
+    s.can_bus_off = static_cast<std::uint8_t>(rng());
+    s.can_rx_overruns = static_cast<std::uint8_t>(rng());
+    s.uart_rx_bytes = static_cast<std::uint32_t>(rng());
+    s.uart_rx_overruns = static_cast<std::uint32_t>(rng());
     BoardStatus got;
     for (const CanFrame& f : pack_status(l, s)) {
       EXPECT_EQ(f.dlc, 8);
@@ -279,18 +306,32 @@ TEST(CanLayout, StatusFrameBytes) {
   BoardStatus s;
   s.uptime_s = 0x01020304;
   s.samples = 0x0A0B0C0D;
-  s.frames_dropped_tx_full = 7;
+  s.uart_frames_dropped = 7;
   s.spi_faults = 0x100;
   s.firmware_version = make_firmware_version(1, 2);
   s.watchdog_resets = 3;
   s.sample_rate_hz = 1000;
   s.calibration_state = CalibrationState::kBadCrc;
   s.clock_fallback = true;
+  s.sample_gap = true;
+  s.can_state = CanState::kListenOnly;
+  s.can_sets_dropped = 0x01020304;
+  s.can_tx_aborted = 0x0506;
+  s.can_bus_off = 7;
+  s.can_rx_overruns = 8;
+  s.uart_rx_bytes = 0x11223344;
+  s.uart_rx_overruns = 9;
   const auto f = pack_status(CanLayout{}, s);
+  ASSERT_EQ(f.size(), 5u);
   EXPECT_EQ(f[0].id, 0x103u);
   EXPECT_EQ(f[0].data, (std::array<std::uint8_t, 8>{4, 3, 2, 1, 0x0D, 0x0C, 0x0B, 0x0A}));
   EXPECT_EQ(f[1].data, (std::array<std::uint8_t, 8>{7, 0, 0, 0, 0, 1, 0, 0}));
-  EXPECT_EQ(f[2].data, (std::array<std::uint8_t, 8>{2, 1, 3, 0, 0xE8, 0x03, 2, 1}));
+  // flags: clock_fallback (bit 0), sample_gap (bit 1), can_state 4 in bits 4-6.
+  EXPECT_EQ(f[2].data, (std::array<std::uint8_t, 8>{2, 1, 3, 0, 0xE8, 0x03, 2, 0x43}));
+  EXPECT_EQ(f[3].id, 0x108u);
+  EXPECT_EQ(f[3].data, (std::array<std::uint8_t, 8>{4, 3, 2, 1, 6, 5, 7, 8}));
+  EXPECT_EQ(f[4].id, 0x109u);
+  EXPECT_EQ(f[4].data, (std::array<std::uint8_t, 8>{0x44, 0x33, 0x22, 0x11, 9, 0, 0, 0}));
 }
 
 TEST(CanLayout, StatusRejectsBadFrames) {
@@ -306,9 +347,14 @@ TEST(CanLayout, StatusRejectsBadFrames) {
   CanFrame badcal = f[2];
   badcal.data[6] = 4;
   EXPECT_EQ(unpack_status(l, badcal, into).code(), StatusCode::kOutOfRange);
-  CanFrame badflags = f[2];
-  badflags.data[7] = 0x02;
-  EXPECT_EQ(unpack_status(l, badflags, into).code(), StatusCode::kOutOfRange);
+  for (std::uint8_t flags : {0x04, 0x08, 0x80, 0x50, 0x60, 0x70}) {  // undefined bit, state 5-7
+    CanFrame badflags = f[2];
+    badflags.data[7] = flags;
+    EXPECT_EQ(unpack_status(l, badflags, into).code(), StatusCode::kOutOfRange) << int{flags};
+  }
+  CanFrame command = f[0];
+  command.id = l.command_request_id();
+  EXPECT_EQ(unpack_status(l, command, into).code(), StatusCode::kNotFound);
   EXPECT_EQ(into, BoardStatus{});  // nothing written by rejected frames
 }
 

@@ -64,13 +64,21 @@ BoardStatus random_status(std::mt19937& rng) {
   BoardStatus s;
   s.uptime_s = u32(rng);
   s.samples = u32(rng);
-  s.frames_dropped_tx_full = u32(rng) >> (u32(rng) % 32);
+  s.uart_frames_dropped = u32(rng) >> (u32(rng) % 32);
   s.spi_faults = u32(rng) >> (u32(rng) % 32);
   s.firmware_version = static_cast<std::uint16_t>(u32(rng));
   s.watchdog_resets = static_cast<std::uint16_t>(u32(rng));
   s.sample_rate_hz = static_cast<std::uint16_t>(u32(rng));
   s.calibration_state = static_cast<CalibrationState>(u32(rng) % kCalibrationStateCount);
   s.clock_fallback = (u32(rng) & 1) != 0;
+  s.sample_gap = (u32(rng) & 1) != 0;
+  s.can_state = static_cast<CanState>(u32(rng) % kCanStateCount);
+  s.can_sets_dropped = u32(rng) >> (u32(rng) % 32);
+  s.can_tx_aborted = static_cast<std::uint16_t>(u32(rng));
+  s.can_bus_off = static_cast<std::uint8_t>(u32(rng));
+  s.can_rx_overruns = static_cast<std::uint8_t>(u32(rng));
+  s.uart_rx_bytes = u32(rng) >> (u32(rng) % 32);
+  s.uart_rx_overruns = u32(rng) >> (u32(rng) % 32);
   return s;
 }
 
@@ -199,6 +207,26 @@ struct RejectCase {
   std::uint64_t DecoderCounters::*counter;
 };
 
+// The worked example of board_status.hpp, field by field; status_with() replaces one field.
+const std::vector<std::string> kStatusFields = {"3600", "360000", "0", "0",  "1.2", "0",
+                                                "100",  "1",      "0", "0",  "1",   "0",
+                                                "0",    "0",      "0", "12", "0"};
+std::string status_body(const std::vector<std::string>& fields) {
+  std::string b = "GPSTS";
+  for (const auto& f : fields) b += "," + f;
+  return b;
+}
+std::string status_with(std::size_t field, const std::string& value) {
+  std::vector<std::string> f = kStatusFields;
+  f[field] = value;
+  return with_checksum(status_body(f));
+}
+std::string status_fields(std::size_t n) {
+  std::vector<std::string> f = kStatusFields;
+  f.resize(n, "0");
+  return with_checksum(status_body(f));
+}
+
 std::vector<RejectCase> reject_cases() {
   const std::string v9 = "0x7C9B,0x9298,0x748C,0x778F,0x298A,0x791B,0x6E48,0x7F50,0x9101";
   return {
@@ -243,7 +271,7 @@ std::vector<RejectCase> reject_cases() {
       {"no checksum",
        "$GPADC,0x7C9B,0x9298,0x748C,0x778F,0x298A,0x791B,0x6E48,0x7F50,0x9101,0x002A,N\r\n",
        &DecoderCounters::missing_checksum},
-      {"status without checksum", "$GPSTS,3600,360000,0,0,1.2,0,100,1,0\r\n",
+      {"status without checksum", "$" + status_body(kStatusFields) + "\r\n",
        &DecoderCounters::missing_checksum},
       {"no N, line end",
        "$GPADC,0x7C9B,0x9298,0x748C,0x778F,0x298A,0x791B,0x6E48,0x7F50,0x9101\r\n",
@@ -270,23 +298,26 @@ std::vector<RejectCase> reject_cases() {
       {"lower-case id", "$gpadc,0x7C9B,N", &DecoderCounters::unknown_sentence},
       {"long id", "$GPADCX,0x7C9B,N", &DecoderCounters::unknown_sentence},
       {"bare $ line", "$\r\n", &DecoderCounters::unknown_sentence},
-      {"status eight fields", with_checksum("GPSTS,3600,360000,0,0,1.2,0,100,1"),
+      {"status sixteen fields", status_fields(16), &DecoderCounters::bad_status_field},
+      {"status eighteen fields", status_fields(18), &DecoderCounters::bad_status_field},
+      {"status nine fields (the old layout)", with_checksum("GPSTS,3600,360000,0,0,1.2,0,100,1,0"),
        &DecoderCounters::bad_status_field},
-      {"status ten fields", with_checksum("GPSTS,3600,360000,0,0,1.2,0,100,1,0,0"),
+      {"status bad cal state", status_with(7, "7"), &DecoderCounters::bad_status_field},
+      {"status bad clock flag", status_with(8, "2"), &DecoderCounters::bad_status_field},
+      {"status bad gap flag", status_with(9, "2"), &DecoderCounters::bad_status_field},
+      {"status bad CAN state", status_with(10, "5"), &DecoderCounters::bad_status_field},
+      {"status CAN state two digits", status_with(10, "01"), &DecoderCounters::bad_status_field},
+      {"status uptime over 32 bits", status_with(0, "4294967296"),
        &DecoderCounters::bad_status_field},
-      {"status bad cal state", with_checksum("GPSTS,3600,360000,0,0,1.2,0,100,7,0"),
+      {"status CAN aborts over 16 bits", status_with(12, "65536"),
        &DecoderCounters::bad_status_field},
-      {"status uptime over 32 bits", with_checksum("GPSTS,4294967296,360000,0,0,1.2,0,100,1,0"),
-       &DecoderCounters::bad_status_field},
-      {"status minor over 255", with_checksum("GPSTS,3600,360000,0,0,1.256,0,100,1,0"),
-       &DecoderCounters::bad_status_field},
-      {"status negative", with_checksum("GPSTS,-1,360000,0,0,1.2,0,100,1,0"),
-       &DecoderCounters::bad_status_field},
-      {"status empty field", with_checksum("GPSTS,,360000,0,0,1.2,0,100,1,0"),
-       &DecoderCounters::bad_status_field},
-      {"status version without dot", with_checksum("GPSTS,3600,360000,0,0,12,0,100,1,0"),
-       &DecoderCounters::bad_status_field},
-      {"status bad checksum", "$GPSTS,3600,360000,0,0,1.2,0,100,1,0*43\r\n",
+      {"status bus-off over 8 bits", status_with(13, "256"), &DecoderCounters::bad_status_field},
+      {"status minor over 255", status_with(4, "1.256"), &DecoderCounters::bad_status_field},
+      {"status negative", status_with(0, "-1"), &DecoderCounters::bad_status_field},
+      {"status empty field", status_with(1, ""), &DecoderCounters::bad_status_field},
+      {"status empty last field", status_with(16, ""), &DecoderCounters::bad_status_field},
+      {"status version without dot", status_with(4, "12"), &DecoderCounters::bad_status_field},
+      {"status bad checksum", "$" + status_body(kStatusFields) + "*71\r\n",
        &DecoderCounters::bad_checksum},
   };
 }
@@ -590,7 +621,10 @@ TEST(GpadcStatus, WorkedExampleOfTheHeader) {
   s.firmware_version = make_firmware_version(1, 2);
   s.sample_rate_hz = 100;
   s.calibration_state = CalibrationState::kValid;
-  EXPECT_EQ(encode(s), "$GPSTS,3600,360000,0,0,1.2,0,100,1,0*42\r\n");
+  s.can_state = CanState::kErrorActive;
+  s.uart_rx_bytes = 12;
+  EXPECT_EQ(encode(s), "$GPSTS,3600,360000,0,0,1.2,0,100,1,0,0,1,0,0,0,0,12,0*70\r\n");
+  EXPECT_EQ(encode(s), with_checksum(status_body(kStatusFields)));
   GpadcDecoder dec;
   const auto msgs = decode_all(dec, encode(s));
   ASSERT_EQ(msgs.size(), 1u);
@@ -600,18 +634,23 @@ TEST(GpadcStatus, WorkedExampleOfTheHeader) {
 
 TEST(GpadcStatus, ExtremesFitTheMaximumLength) {
   BoardStatus s;
-  s.uptime_s = s.samples = s.frames_dropped_tx_full = s.spi_faults = 0xFFFFFFFFu;
+  s.uptime_s = s.samples = s.uart_frames_dropped = s.spi_faults = 0xFFFFFFFFu;
   s.firmware_version = s.watchdog_resets = s.sample_rate_hz = 0xFFFF;
   s.calibration_state = CalibrationState::kBadVersion;
-  s.clock_fallback = true;
+  s.clock_fallback = s.sample_gap = true;
+  s.can_state = CanState::kListenOnly;
+  s.can_sets_dropped = s.uart_rx_bytes = s.uart_rx_overruns = 0xFFFFFFFFu;
+  s.can_tx_aborted = 0xFFFF;
+  s.can_bus_off = s.can_rx_overruns = 0xFF;
   const std::string e = encode(s);
   EXPECT_EQ(e.size(), kMaxStatusLength);
+  EXPECT_LE(e.size() - 6, kMaxBodyLength);
   EXPECT_EQ(e.substr(0, 48), "$GPSTS,4294967295,4294967295,4294967295,42949672");
   GpadcDecoder dec;
   const auto msgs = decode_all(dec, e);
   ASSERT_EQ(msgs.size(), 1u);
   EXPECT_EQ(msgs[0].status, s);
-  EXPECT_EQ(encode(BoardStatus{}), with_checksum("GPSTS,0,0,0,0,0.0,0,0,0,0"));
+  EXPECT_EQ(encode(BoardStatus{}), with_checksum("GPSTS,0,0,0,0,0.0,0,0,0,0,0,0,0,0,0,0,0,0"));
 }
 
 TEST(GpadcStatus, RandomRoundTrips) {
@@ -627,7 +666,8 @@ TEST(GpadcStatus, RandomRoundTrips) {
 }
 
 TEST(Checksum, KnownValues) {
-  EXPECT_EQ(nmea_checksum(std::string_view("GPSTS,3600,360000,0,0,1.2,0,100,1,0")), 0x42);
+  EXPECT_EQ(nmea_checksum(std::string_view("GPSTS,3600,360000,0,0,1.2,0,100,1,0,0,1,0,0,0,0,12,0")),
+            0x70);
   // The NMEA reference example.
   EXPECT_EQ(nmea_checksum(std::string_view(
                 "GPGGA,092750.000,5321.6802,N,00630.3372,W,1,8,1.03,61.7,M,55.2,M,,")),

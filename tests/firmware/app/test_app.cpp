@@ -95,7 +95,7 @@ TEST(App, FullTxDropsWholeFramesAndCountsThem) {
   ASSERT_EQ(d.frames.size(), 5u);
   EXPECT_EQ(d.frames[2].counter, 2);
   EXPECT_EQ(d.frames[3].counter, 10);
-  EXPECT_EQ(app.board_status().frames_dropped_tx_full, 7u);
+  EXPECT_EQ(app.board_status().uart_frames_dropped, 7u);
 }
 
 TEST(App, SamplingNeverWaitsForPoll) {
@@ -221,7 +221,7 @@ TEST(App, CanSendsThreeFramesPerSetAndStatus) {
   ASSERT_TRUE(app.start().ok());
   b.clock.advance_us(1'005'000, [&] { app.poll(); });
   const auto& sent = b.can.sent();
-  ASSERT_EQ(sent.size(), 100u * 3 + 3);
+  ASSERT_EQ(sent.size(), 100u * 3 + proto::kStatusFrameCount);
   proto::CanReassembler re(proto::CanLayout{0x200});
   std::size_t sets = 0;
   proto::BoardStatus st;
@@ -254,14 +254,15 @@ TEST(App, CanFullDropsWholeSets) {
   b.clock.advance_us(50'000, [&] { app.poll(); });
   EXPECT_EQ(b.can.sent().size(), 3u);
   EXPECT_EQ(app.counters().can_sets_dropped, 4u);
-  EXPECT_EQ(app.board_status().frames_dropped_tx_full, 4u);
+  EXPECT_EQ(app.board_status().can_sets_dropped, 4u);
+  EXPECT_EQ(app.board_status().uart_frames_dropped, 0u);  // CAN drops are CAN's own
 }
 
 TEST(App, CanBadBaseIdRefused) {
   FakeBoard b;
   fw::AppConfig cfg;
   cfg.can_enabled = true;
-  cfg.can_base_id = 0x7FC;  // base + 5 > 0x7FF
+  cfg.can_base_id = 0x7F7;  // base + 9 > 0x7FF
   fw::App app(b.hal(false, true), cfg);
   EXPECT_EQ(app.start(), Status(StatusCode::kInvalidArgument));
 }

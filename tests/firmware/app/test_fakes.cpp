@@ -68,6 +68,25 @@ TEST(MemoryFlash, NorSemantics) {
   EXPECT_EQ(f.read(16, out), Status(StatusCode::kOutOfRange));
 }
 
+TEST(FakeTime, AStallDeliversOneTickAndLosesTheRest) {
+  hal::fake::FakeClock clock;
+  hal::fake::FakeTimer timer(clock);
+  Counter c;
+  c.clock = &clock;
+  ASSERT_TRUE(timer.start(100, c).ok());
+  clock.advance_us(50'000);
+  ASSERT_EQ(c.at.size(), 5u);
+  clock.stall_us(400'000);  // 40 ticks due: one is delivered at the end, 39 are lost
+  ASSERT_EQ(c.at.size(), 6u);
+  EXPECT_EQ(c.at.back(), 450'000u);
+  EXPECT_EQ(timer.lost(), 39u);
+  clock.advance_us(10'000);  // the grid goes on
+  EXPECT_EQ(c.at.back(), 460'000u);
+  timer.stop();
+  clock.stall_us(100'000);
+  EXPECT_EQ(c.at.size(), 7u);
+}
+
 TEST(QueueCan, CapacityAndBusOff) {
   hal::fake::QueueCan can(2);
   hal::CanFrame f{.id = 0x123, .dlc = 2};
@@ -79,6 +98,10 @@ TEST(QueueCan, CapacityAndBusOff) {
   EXPECT_EQ(can.tx_space(), 1u);
   can.set_state(hal::CanBusState::kBusOff);
   EXPECT_EQ(can.send(f), Status(StatusCode::kUnavailable));
+  can.set_state(hal::CanBusState::kListenOnly);  // silent: never transmits
+  EXPECT_EQ(can.tx_space(), 0u);
+  EXPECT_EQ(can.send(f), Status(StatusCode::kUnavailable));
+  can.set_state(hal::CanBusState::kErrorActive);
   f.id = 0x800;
   EXPECT_EQ(can.send(f), Status(StatusCode::kInvalidArgument));
 }

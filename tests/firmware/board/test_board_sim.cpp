@@ -124,7 +124,7 @@ TEST(BoardSim, StillScenarioToFileMatchesTheSensorModel) {
   ASSERT_EQ(d.status.size(), 9u);
   EXPECT_EQ(d.status.back().sample_rate_hz, 200);
   EXPECT_EQ(d.status.back().samples, 1801u);
-  EXPECT_EQ(d.status.back().frames_dropped_tx_full, 0u);
+  EXPECT_EQ(d.status.back().uart_frames_dropped, 0u);
   EXPECT_EQ(d.status.back().calibration_state, proto::CalibrationState::kMissing);
 
   // Codes against the model: mean over the first second (drift 0.003 deg/s^2 is small there).
@@ -182,8 +182,8 @@ TEST(BoardSim, ThousandHertzAt115200DropsWholeFramesAndCountsThem) {
   EXPECT_GT(d.frames.size(), 250u);
   EXPECT_LT(d.frames.size(), 300u);
   ASSERT_FALSE(d.status.empty());
-  EXPECT_GT(d.status.back().frames_dropped_tx_full, 800u);
-  EXPECT_NE(err.find("frames_dropped_tx_full"), std::string::npos);
+  EXPECT_GT(d.status.back().uart_frames_dropped, 800u);
+  EXPECT_NE(err.find("frames_dropped "), std::string::npos);
 }
 
 TEST(BoardSim, SigtermStopsCleanlyWithCounters) {

@@ -57,8 +57,10 @@ endfunction()
 ahrs_qemu_boot_test(stm32_qemu_boot ${AHRS_FIRMWARE_IMAGE} --seconds 5 --min-status 4)
 ahrs_qemu_boot_test(stm32_qemu_fault ${AHRS_FIRMWARE_FAULT_IMAGE} --seconds 7 --min-status 3
                     --fault udf --objdump ${AHRS_ARM_OBJDUMP})
+# This image runs in real time (its 168 MHz tree matches QEMU's core clock; the others run about
+# 10x fast on their assumed 16 MHz): 3 status sentences need just over 3 s.
 ahrs_qemu_boot_test(stm32_qemu_clock_fallback ${AHRS_FIRMWARE_CLOCK_IMAGE} --seconds 6
-                    --min-status 4
+                    --min-status 3
                     --clock-text "clock=hsi-pll fallback=1 sysclk=168000000 fault=hse-not-ready")
 ahrs_qemu_boot_test(stm32_qemu_stack_overflow ${AHRS_FIRMWARE_STACK_IMAGE} --seconds 5
                     --min-status 3 --fault stack --nm ${AHRS_ARM_NM})

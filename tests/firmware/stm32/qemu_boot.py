@@ -175,6 +175,20 @@ def boot_texts(lines, out):
 BANNER = ("ahrs-fw ", "clock=", "tick=", "uart=")  # the lines every boot prints, in order
 
 
+STATUS_FIELDS = ("uptime", "samples", "uart_dropped", "spi_faults", "version", "wdg", "rate",
+                 "cal", "clock_fallback", "sample_gap", "can_state", "can_dropped",
+                 "can_tx_aborted", "can_bus_off", "can_rx_overruns", "rx_bytes", "rx_overruns")
+
+
+def status_fields(sentence, out):
+    """The fields of a $GPSTS sentence (board_status.hpp), by name; the version stays text."""
+    f = sentence[len("$GPSTS,"):sentence.index("*")].split(",")
+    if len(f) != len(STATUS_FIELDS):
+        fail(f"status sentence with {len(f)} fields, want {len(STATUS_FIELDS)}: {sentence!r}",
+             out)
+    return {k: (v if k == "version" else int(v)) for k, v in zip(STATUS_FIELDS, f)}
+
+
 def check_boot(lines, out, min_status, faulted=False, clock_text=""):
     """Checks one boot's output; returns its number of status sentences and their fields."""
     texts = boot_texts(lines, out)
@@ -204,12 +218,7 @@ def check_boot(lines, out, min_status, faulted=False, clock_text=""):
     for s in status:
         if not checksum_ok(s):
             fail(f"bad checksum: {s!r}", out)
-        f = s[len("$GPSTS,"):s.index("*")].split(",")
-        if len(f) != 9:
-            fail(f"status sentence with {len(f)} fields, want 9: {s!r}", out)
-        rows.append(dict(uptime=int(f[0]), samples=int(f[1]), dropped=int(f[2]),
-                         spi_faults=int(f[3]), version=f[4], wdg=int(f[5]), rate=int(f[6]),
-                         cal=int(f[7]), clock_fallback=int(f[8])))
+        rows.append(status_fields(s, out))
     if rows and rows[0]["uptime"] != 1:
         fail(f"the first status of a boot says uptime {rows[0]['uptime']}, want 1", out)
     for r in rows:

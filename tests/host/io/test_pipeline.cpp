@@ -221,6 +221,47 @@ TEST(Pipeline, BoardStatusRateIsAdopted) {
   EXPECT_NEAR(h.records[1].t_s - h.records[0].t_s, 0.005, 1e-6);
 }
 
+// A flash erase on the board: the ticks of 0.4 s are skipped, the counter jumps by them, and the
+// next status says sample_gap = 1. The host counts the jump as lost samples and the gap once.
+TEST(Pipeline, ABoardGapIsCountedOnceWithItsCounterJump) {
+  Harness h(config_with_null());
+  std::int64_t t = kT0;
+  for (std::uint16_t k = 0; k < 50; ++k, t += 10000) {
+    h.bytes(t, frame_text(level_sample(k), proto::FrameForm::kChecked, k));
+  }
+  t += 390000;  // the UART was quiet during the erase too
+  proto::BoardStatus st;
+  st.sample_rate_hz = 100;
+  st.sample_gap = true;
+  char buf[proto::kMaxStatusLength];
+  h.bytes(t, std::string(buf, proto::encode_status(st, buf)));
+  h.bytes(t, frame_text(level_sample(), proto::FrameForm::kChecked, 90));  // 40 ticks skipped
+  h.bytes(t + 10000, frame_text(level_sample(), proto::FrameForm::kChecked, 91));
+  st.sample_gap = false;
+  h.bytes(t + 10000, std::string(buf, proto::encode_status(st, buf)));
+  ASSERT_EQ(h.records.size(), 52u);
+  EXPECT_EQ(h.records[50].lost, 40u);
+  EXPECT_TRUE(h.records[50].flags & kFlagGap);
+  EXPECT_NEAR(h.records[50].t_s - h.records[49].t_s, 0.41, 1e-6);  // the board's clock
+  EXPECT_EQ(h.p->stats().lost, 40u);
+  EXPECT_EQ(h.p->stats().board_gaps, 1u);
+  EXPECT_EQ(h.p->stats().counter_rejected, 0u);
+
+  // On CAN the flags travel in status frame 2 only: five frames, one gap.
+  PipelineConfig c = config_with_null();
+  Harness hc(c);
+  st.sample_gap = true;
+  for (const auto& f : proto::pack_status(c.can_layout, st)) hc.p->on_can(t, hal::to_hal(f), false);
+  EXPECT_EQ(hc.p->stats().board_gaps, 1u);
+  EXPECT_EQ(hc.p->stats().status_messages, proto::kStatusFrameCount);
+  hal::CanFrame command;
+  command.id = c.can_layout.command_request_id();
+  command.dlc = 8;
+  hc.p->on_can(t, command, false);
+  EXPECT_EQ(hc.p->stats().can_command, 1u);
+  EXPECT_EQ(hc.p->stats().can_foreign, 0u);
+}
+
 TEST(Pipeline, GyroNullIsMeasuredFromAStillStartUp) {
   PipelineConfig c;
   c.calibration = test::host_calibration(false);

@@ -7,16 +7,24 @@
 //   base + 1  AHRS_GYRO       8    0-1 counter u16 | 2-3 gyro X  | 4-5 gyro Y  | 6-7 gyro Z
 //   base + 2  AHRS_MAG        8    0-1 counter u16 | 2-3 mag X   | 4-5 mag Y   | 6-7 mag Z
 //   base + 3  AHRS_STATUS_0   8    0-3 uptime_s u32 | 4-7 samples u32
-//   base + 4  AHRS_STATUS_1   8    0-3 frames_dropped_tx_full u32 | 4-7 spi_faults u32
+//   base + 4  AHRS_STATUS_1   8    0-3 uart_frames_dropped u32 | 4-7 spi_faults u32
 //   base + 5  AHRS_STATUS_2   8    0 fw minor | 1 fw major | 2-3 watchdog_resets u16 |
 //                                  4-5 sample_rate_hz u16 | 6 calibration_state u8 |
-//                                  7 flags (bit 0 clock_fallback, bits 1-7 zero)
+//                                  7 flags: bit 0 clock_fallback, bit 1 sample_gap,
+//                                    bits 4-6 can_state (CanState), bits 2, 3, 7 zero
+//   base + 6  AHRS_CMD_REQUEST   reserved, host -> board: the command channel, see issue 11 /
+//                                docs/protocol.md when it lands. The only ID the board receives
+//                                (its acceptance filter passes nothing else).
+//   base + 7  AHRS_CMD_RESPONSE  reserved, board -> host: the command channel's responses.
+//   base + 8  AHRS_STATUS_3   8    0-3 can_sets_dropped u32 | 4-5 can_tx_aborted u16 |
+//                                  6 can_bus_off u8 | 7 can_rx_overruns u8
+//   base + 9  AHRS_STATUS_4   8    0-3 uart_rx_bytes u32 | 4-7 uart_rx_overruns u32
 //
 // Codes are the raw 16-bit ADC codes (ahrs::RawSample), the counter is the same sample counter
 // modulo 65536 as in the checked $GPADC frame. Nine codes and a counter need 20 bytes; three
 // 8-byte frames are the fewest that carry them, and repeating the counter in each frame lets the
 // receiver reassemble sets without relying on frame order. common/dbc/ahrs.dbc describes all
-// six frames for standard CAN tools.
+// ten frames for standard CAN tools.
 //
 // Worked example, base 0x100, counter 0x002A, the paper's codes
 // (0x7C9B,0x9298,0x748C, 0x778F,0x298A,0x791B, 0x6E48,0x7F50,0x9101), in candump log notation:
@@ -24,8 +32,8 @@
 //   can0 101#2A008F778A291B79
 //   can0 102#2A00486E507F0191
 //
-// The three status frames are independent: unpack_status() updates the fields one frame carries.
-// The board sends them together about once per second.
+// The five status frames are independent: unpack_status() updates the fields one frame carries.
+// The board sends them together about once per second (a status goes out whole or not at all).
 //
 // CanFrame::id follows SocketCAN's can_id: the 11-bit identifier in bits 0-10; a frame with the
 // extended-format (bit 31) or remote-request (bit 30) flag set is not ours.
@@ -57,9 +65,14 @@ inline constexpr std::uint32_t kCanMaxStdId = 0x7FFu;
 
 /// Frames per sample set (accel, gyro, mag) and status frames.
 inline constexpr std::size_t kSampleFrameCount = 3;
-inline constexpr std::size_t kStatusFrameCount = 3;
+inline constexpr std::size_t kStatusFrameCount = 5;
+/// Offsets from the base of the command channel (reserved, see the table above).
+inline constexpr std::uint32_t kCommandRequestOffset = 6;
+inline constexpr std::uint32_t kCommandResponseOffset = 7;
+/// Offset of status frames 3 and 4 (after the command channel).
+inline constexpr std::uint32_t kStatusHighOffset = 8;
 /// IDs used from the base: base .. base + kIdCount - 1.
-inline constexpr std::uint32_t kIdCount = kSampleFrameCount + kStatusFrameCount;
+inline constexpr std::uint32_t kIdCount = kStatusHighOffset + (kStatusFrameCount - 3);
 /// Codes per sample frame.
 inline constexpr std::size_t kCodesPerFrame = 3;
 
@@ -69,9 +82,9 @@ static_assert(2 + kCodesPerFrame * 2 == 8, "counter u16 + three u16 codes fill 8
 
 /// Where on the bus our frames live.
 struct CanLayout {
-  std::uint16_t base_id = 0x100;  ///< 11-bit; base + 5 must be <= 0x7FF
+  std::uint16_t base_id = 0x100;  ///< 11-bit; base + 9 must be <= 0x7FF
 
-  /// ok when all six IDs are valid 11-bit identifiers.
+  /// ok when all ten IDs are valid 11-bit identifiers.
   constexpr Status validate() const {
     return base_id + kIdCount - 1 <= kCanMaxStdId ? Status::Ok() : StatusCode::kOutOfRange;
   }
@@ -79,22 +92,34 @@ struct CanLayout {
   constexpr std::uint32_t sample_id(std::size_t i) const {
     return base_id + static_cast<std::uint32_t>(i);
   }
-  /// ID of status frame i (0..2).
+  /// ID of status frame i (0..4): base + 3 .. base + 5, then base + 8, base + 9.
   constexpr std::uint32_t status_id(std::size_t i) const {
-    return base_id + static_cast<std::uint32_t>(kSampleFrameCount + i);
+    return base_id +
+           static_cast<std::uint32_t>(i < 3 ? kSampleFrameCount + i : kStatusHighOffset + (i - 3));
   }
+  /// The command channel (reserved): requests host -> board, responses board -> host.
+  constexpr std::uint32_t command_request_id() const { return base_id + kCommandRequestOffset; }
+  constexpr std::uint32_t command_response_id() const { return base_id + kCommandResponseOffset; }
   friend constexpr bool operator==(const CanLayout&, const CanLayout&) = default;
 };
 
-/// True when `id` is one of our six standard-format data-frame IDs (for receive filters).
+/// True when `id` is one of our ten standard-format data-frame IDs (for receive filters).
 constexpr bool is_ours(const CanLayout& layout, std::uint32_t id) {
   return id >= layout.base_id && id < layout.base_id + kIdCount;
 }
 constexpr bool is_sample_id(const CanLayout& layout, std::uint32_t id) {
   return id >= layout.base_id && id < layout.base_id + kSampleFrameCount;
 }
+constexpr bool is_command_id(const CanLayout& layout, std::uint32_t id) {
+  return id == layout.command_request_id() || id == layout.command_response_id();
+}
 constexpr bool is_status_id(const CanLayout& layout, std::uint32_t id) {
-  return id >= layout.base_id + kSampleFrameCount && id < layout.base_id + kIdCount;
+  return is_ours(layout, id) && !is_sample_id(layout, id) && !is_command_id(layout, id);
+}
+/// Which status frame (0..4) `id` is; only for is_status_id(id).
+constexpr std::size_t status_index(const CanLayout& layout, std::uint32_t id) {
+  const std::uint32_t off = id - layout.base_id;
+  return off < kStatusHighOffset ? off - kSampleFrameCount : 3 + (off - kStatusHighOffset);
 }
 
 /// The three frames of one sample set.
@@ -102,7 +127,7 @@ std::array<CanFrame, kSampleFrameCount> pack_sample(const CanLayout& layout,
                                                     const ahrs::RawSample& sample,
                                                     std::uint16_t counter);
 
-/// The three status frames.
+/// The five status frames.
 std::array<CanFrame, kStatusFrameCount> pack_status(const CanLayout& layout,
                                                     const BoardStatus& status);
 

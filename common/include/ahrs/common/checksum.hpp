@@ -2,7 +2,8 @@
 //
 //   nmea_checksum(): the NMEA-0183 sentence checksum, the XOR of every byte between '$' and '*'
 //                    (both excluded), written as two upper-case hex digits after '*'.
-//                    nmea_checksum("GPSTS,3600,360000,0,0,1.2,0,100,1,0") == 0x42.
+//                    nmea_checksum("GPSTS,3600,360000,0,0,1.2,0,100,1,0,0,1,0,0,0,0,12,0")
+//                    == 0x70 (the worked example of board_status.hpp).
 //   crc32():         CRC-32/ISO-HDLC (the zlib/Ethernet CRC: reflected polynomial 0xEDB88320,
 //                    init 0xFFFFFFFF, final XOR 0xFFFFFFFF). crc32("123456789") == 0xCBF43926.
 //                    Bitwise, table-free (small on the target; records are short).
@@ -67,6 +68,7 @@ constexpr int hex_value(char c) {
   return -1;
 }
 
-static_assert(nmea_checksum(std::string_view("GPSTS,3600,360000,0,0,1.2,0,100,1,0")) == 0x42);
+static_assert(nmea_checksum(std::string_view(
+                  "GPSTS,3600,360000,0,0,1.2,0,100,1,0,0,1,0,0,0,0,12,0")) == 0x70);
 
 }  // namespace ahrs

@@ -77,7 +77,7 @@ inline constexpr std::size_t kCheckedFrameLength = 83;
 inline constexpr std::size_t kMaxFrameLength = kCheckedFrameLength;
 /// Longest sentence body the decoder accepts: the bytes after '$' up to '*' (or up to the end
 /// of a paper frame). Longer sentences are rejected as too long. Leaves room for leading zeros.
-inline constexpr std::size_t kMaxBodyLength = 96;
+inline constexpr std::size_t kMaxBodyLength = 128;
 
 /// Writes one frame of `sample` in `form` into `out`. `counter` is used by the checked form
 /// only. Returns the number of bytes written, or 0 when `out` is too small (nothing written).

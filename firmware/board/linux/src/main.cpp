@@ -11,6 +11,7 @@
 #include <fstream>
 #include <string>
 
+#include "ahrs/common/can_layout.hpp"
 #include "board_sim.hpp"
 #include "sim_config.hpp"
 
@@ -24,7 +25,7 @@ void print_report(const ahrs::board::SimReport& r) {
   std::fprintf(stderr,
                "ahrs-board-sim: stopped (%s) after %.3f s simulated, %.3f s wall\n"
                "  ticks %llu  samples %u  sample_overruns %u  spi_faults %u  railed %u\n"
-               "  uart: frames_sent %u  frames_dropped_tx_full %u  write_errors %u  "
+               "  uart: frames_sent %u  frames_dropped %u  write_errors %u  "
                "bytes %llu accepted, %llu sent, %llu lost on the line\n"
                "  can: frames_sent %u  sets_dropped %u\n"
                "  status_sent %u  status_dropped %u  watchdog_kicks %u  watchdog_expiries %u\n"
@@ -106,8 +107,8 @@ int main(int argc, char** argv) {
   {
     char* end = nullptr;
     const unsigned long id = std::strtoul(base_id.c_str(), &end, 0);
-    if (end == base_id.c_str() || *end != '\0' || id + 5 > 0x7FF) {
-      std::fprintf(stderr, "ahrs-board-sim: --can-base-id %s: need 0..0x7FA\n", base_id.c_str());
+    if (end == base_id.c_str() || *end != '\0' || id + ahrs::proto::kIdCount - 1 > 0x7FF) {
+      std::fprintf(stderr, "ahrs-board-sim: --can-base-id %s: need 0..0x7F6\n", base_id.c_str());
       return 2;
     }
     opt.can_base_id = static_cast<std::uint16_t>(id);

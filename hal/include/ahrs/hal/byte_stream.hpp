@@ -53,8 +53,13 @@ class ByteReader {
     return DoRead(out, timeout_ms);
   }
 
+  /// Received bytes lost before read() could take them (receive queue full, hardware overrun)
+  /// since the stream was opened, wrapping at 2^32; 0 when the backend cannot tell.
+  [[nodiscard]] std::uint32_t bytes_lost() const { return DoBytesLost(); }
+
  private:
   virtual Result<std::size_t> DoRead(std::span<std::byte> out, std::uint32_t timeout_ms) = 0;
+  [[nodiscard]] virtual std::uint32_t DoBytesLost() const { return 0; }
 };
 
 /// Both directions (a UART, a serial port, a pty).

@@ -41,8 +41,19 @@ inline constexpr std::uint32_t kCanMaxExtendedId = 0x1FFFFFFF;
 /// CanBus::tx_space() of a backend that cannot tell.
 inline constexpr std::size_t kCanTxSpaceUnknown = static_cast<std::size_t>(-1);
 
-/// Controller state as the error counters define it (ISO 11898-1).
-enum class CanBusState : std::uint8_t { kErrorActive, kErrorPassive, kBusOff };
+/// Controller state as the error counters define it (ISO 11898-1), or listen-only: the controller
+/// receives (and acknowledges nothing) but never transmits; send() then refuses every frame.
+enum class CanBusState : std::uint8_t { kErrorActive, kErrorPassive, kBusOff, kListenOnly };
+
+/// Counters a CAN backend keeps since it was opened (wrap at 2^32); zero where it cannot tell.
+struct CanCounters {
+  std::uint32_t bus_off_events = 0;  ///< entries into bus-off
+  std::uint32_t tx_aborted = 0;      ///< frames given up after pending longer than the backend's
+                                     ///< bound: nobody acknowledged them (no transceiver, or no
+                                     ///< other node on the bus)
+  std::uint32_t rx_overruns = 0;     ///< received frames lost because the receive FIFO was full
+  friend constexpr bool operator==(const CanCounters&, const CanCounters&) = default;
+};
 
 /// A CAN controller or a SocketCAN socket.
 class CanBus {
@@ -67,6 +78,9 @@ class CanBus {
   /// Current controller state.
   [[nodiscard]] CanBusState state() const { return DoState(); }
 
+  /// Error and loss counters of the backend.
+  [[nodiscard]] CanCounters counters() const { return DoCounters(); }
+
   /// Frames that send() would accept now at least (free mailboxes + queue room), so a caller can
   /// send a multi-frame set whole or not at all. kCanTxSpaceUnknown when the backend cannot tell.
   [[nodiscard]] std::size_t tx_space() const { return DoTxSpace(); }
@@ -75,6 +89,7 @@ class CanBus {
   virtual Status DoSend(const CanFrame& frame) = 0;
   virtual Result<CanFrame> DoReceive(std::uint32_t timeout_ms) = 0;
   [[nodiscard]] virtual CanBusState DoState() const { return CanBusState::kErrorActive; }
+  [[nodiscard]] virtual CanCounters DoCounters() const { return {}; }
   [[nodiscard]] virtual std::size_t DoTxSpace() const { return kCanTxSpaceUnknown; }
 };
 

@@ -13,7 +13,18 @@
 //
 // Concurrency: on_tick() (interrupt) only samples the ADC and pushes the RawSample into a
 // single-producer single-consumer queue; poll() (main loop) encodes and transmits. A full sample
-// queue or a full TX queue drops whole frames and counts them; nothing ever waits for TX.
+// queue or a full TX queue drops whole frames and counts them; nothing ever waits for TX. UART and
+// CAN have their own counters. A status that does not fit its link's TX queue now is retried on
+// the next polls until the next status replaces it (then it counts as dropped).
+//
+// Receive side (the command channel of the board-control issue builds on it): poll() takes what
+// the UART received (AppHal::uart_rx) and what CAN FIFO 0 holds (the board's filter passes only
+// the command request ID, can_layout.hpp), and counts it; no command is interpreted yet.
+//
+// Flash: store_calibration() is the only path to a flash erase, and the board calls it only on an
+// explicit command. The erase stalls the chip for up to 0.5 s; the sample timer is stopped for it,
+// the ticks that did not happen are skipped in the sample counter (the next frame's counter jumps
+// by them, at the right time on the board's clock) and the next status says sample_gap = 1.
 #pragma once
 
 #include <array>
@@ -37,7 +48,7 @@ namespace ahrs::fw {
 
 /// Firmware version reported in the status message (major.minor).
 inline constexpr std::uint8_t kFirmwareVersionMajor = 0;
-inline constexpr std::uint8_t kFirmwareVersionMinor = 1;
+inline constexpr std::uint8_t kFirmwareVersionMinor = 2;  ///< 0.2: the 17-field status
 
 /// Form of the UART sample frames.
 enum class UartForm : std::uint8_t {
@@ -59,7 +70,7 @@ struct AppConfig {
   std::uint16_t watchdog_resets = 0;     ///< resets by the watchdog so far (board keeps it)
 };
 
-/// The HAL objects the app runs on. uart and can may be null (output not present).
+/// The HAL objects the app runs on. uart, uart_rx and can may be null (not present).
 struct AppHal {
   hal::SpiBus& spi;
   hal::Clock& clock;
@@ -68,22 +79,30 @@ struct AppHal {
   hal::FlashPage& flash;
   hal::ByteWriter* uart = nullptr;
   hal::CanBus* can = nullptr;
+  hal::ByteReader* uart_rx = nullptr;  ///< the UART's receive side (commands)
 };
 
 /// Counters since start (wrap at 2^32).
 struct AppCounters {
-  std::uint32_t ticks = 0;            ///< timer ticks seen by on_tick()
+  std::uint32_t ticks = 0;            ///< timer ticks seen by on_tick(), plus the ticks skipped
+                                      ///< for a flash erase (the next sample counter)
   std::uint32_t samples = 0;          ///< sample sets taken (the frame counter)
   std::uint32_t sample_overruns = 0;  ///< sample sets lost because poll() fell behind
   std::uint32_t spi_faults = 0;       ///< ADC bursts that failed (bus error or bad reply)
   std::uint32_t railed_samples = 0;   ///< sample sets with a channel at 0 or 65535
+  std::uint32_t samples_skipped = 0;  ///< ticks skipped while the flash stalled the chip
   std::uint32_t uart_frames_sent = 0;
   std::uint32_t uart_frames_dropped = 0;  ///< TX queue full: the whole frame was dropped
   std::uint32_t uart_write_errors = 0;    ///< the UART reported the link gone (kUnavailable)
+  std::uint32_t uart_rx_bytes = 0;        ///< bytes taken from the UART receiver
   std::uint32_t can_frames_sent = 0;      ///< CAN frames (not sample sets) sent
-  std::uint32_t can_sets_dropped = 0;     ///< sample sets not (completely) sent: TX full
-  std::uint32_t status_sent = 0;          ///< status messages emitted
-  std::uint32_t status_dropped = 0;       ///< status messages not sent: TX full
+  std::uint32_t can_sets_dropped = 0;     ///< sample sets not (completely) sent: no room, or the
+                                          ///< controller refused a frame
+  std::uint32_t can_rx_commands = 0;      ///< command request frames received
+  std::uint32_t can_rx_foreign = 0;       ///< other frames received (a filter let them pass)
+  std::uint32_t status_sent = 0;          ///< status messages sent, per link
+  std::uint32_t status_dropped = 0;       ///< status messages given up, per link: replaced by the
+                                          ///< next one before their link had room, or refused
   std::uint32_t watchdog_kicks = 0;
 };
 
@@ -102,11 +121,13 @@ class App final : public hal::TickHandler {
   /// Timer interrupt: reads the nine channels and queues the sample set. Never blocks.
   void on_tick() override;
 
-  /// Main loop: transmits queued samples, emits the status message, kicks the watchdog.
-  /// Returns the number of sample sets handled.
+  /// Main loop: transmits queued samples, emits the status message, takes received bytes and
+  /// frames, kicks the watchdog. Returns the number of sample sets handled.
   std::size_t poll();
 
-  /// Writes a new calibration record to flash (erase, program, read back) and adopts it.
+  /// Writes a new calibration record to flash (erase, program, read back) and adopts it. The only
+  /// path to a flash erase: call it for an explicit command only. Sampling stops for the erase
+  /// and the ticks it takes are skipped in the sample counter and reported (sample_gap).
   Status store_calibration(const cal::Calibration& calibration);
 
   [[nodiscard]] proto::CalibrationState calibration_state() const { return cal_.state(); }
@@ -132,7 +153,15 @@ class App final : public hal::TickHandler {
   void send_sample(const Queued& q);
   void send_uart_sample(const Queued& q);
   void send_can_sample(const Queued& q);
-  void send_status(std::uint64_t now_us);
+  [[nodiscard]] bool can_sending() const;
+  [[nodiscard]] proto::CanState can_state() const;
+  void take_status();
+  void send_pending_status();
+  [[nodiscard]] bool send_uart_status();
+  [[nodiscard]] bool send_can_status();
+  void service_receive();
+  void kick_watchdog(std::uint64_t now_us);
+  void skip_ticks();
 
   AppHal hal_;
   AppConfig config_;
@@ -150,10 +179,17 @@ class App final : public hal::TickHandler {
   std::atomic<std::uint32_t> overruns_{0};
   std::atomic<std::uint32_t> spi_faults_{0};
   std::atomic<std::uint32_t> railed_{0};
+  /// Time of the last tick, low 32 bits of the microseconds (no 64-bit atomics on the M4; the
+  /// differences taken from it are short).
+  std::atomic<std::uint32_t> last_tick_us32_{0};
   RawSample last_sample_{};
 
   // Written by poll() only.
   AppCounters tx_{};
+  proto::BoardStatus status_{};  ///< the status being sent (taken at its period)
+  bool uart_status_pending_ = false;
+  bool can_status_pending_ = false;
+  bool gap_pending_ = false;  ///< ticks were skipped and no status said so yet
   std::uint64_t start_us_ = 0;
   std::uint64_t next_status_us_ = 0;
   std::uint64_t last_kick_us_ = 0;

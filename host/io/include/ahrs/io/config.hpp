@@ -8,7 +8,7 @@
 //   serial = "/dev/ttyUSB0"        # serial device (exclusive with can)
 //   baud = 115200                  # 9600 .. 4000000 (the board: 115200, 230400, 460800, 921600)
 //   can = "can0"                   # SocketCAN interface (exclusive with serial)
-//   can_base_id = 0x100            # first of our six 11-bit IDs
+//   can_base_id = 0x100            # first of our ten 11-bit IDs
 //   rate_hz = 100.0                # board sample rate until the board reports its own
 //   adopt_board_rate = true        # use the rate from the board's status message
 //   wait_for_device = false        # start even when the device is not there yet

@@ -92,7 +92,11 @@ struct PipelineStats {
   std::uint64_t can_error_frames = 0;      ///< CAN controller error frames
   std::uint64_t can_foreign = 0;           ///< CAN frames with other IDs (not ours)
   std::uint64_t can_status_bad = 0;        ///< our status frames that did not unpack
+  std::uint64_t can_command = 0;           ///< command-channel frames (base + 6, + 7; not ours)
   std::uint64_t status_messages = 0;       ///< board status messages (UART sentence or CAN frame)
+  std::uint64_t board_gaps = 0;            ///< status messages saying the board skipped ticks (a
+                                           ///< flash erase): the counter jump around them, in
+                                           ///< `lost`, is the board's own gap, not the link's
   std::uint64_t link_down = 0;             ///< link losses reported by the source
 };
 
@@ -138,7 +142,9 @@ class Pipeline {
  private:
   Pipeline(const PipelineConfig& config, est::AnyFilter filter);
 
-  void handle_status(const proto::BoardStatus& s);
+  /// `flags_seen`: the message carried the flags (a $GPSTS sentence, or CAN status frame 2), so
+  /// its sample_gap counts once.
+  void handle_status(const proto::BoardStatus& s, bool flags_seen);
   void handle_sample(std::int64_t t_us, const RawSample& raw, bool has_counter,
                      std::uint16_t counter, InputForm form);
   struct CounterStep;  // the step from the last counter (pipeline.cpp)

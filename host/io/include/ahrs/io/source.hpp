@@ -4,7 +4,7 @@
 //            unplugged, pty master closed, the path gone or replaced), the source reports it,
 //            keeps running, re-opens the path with back-off (100 ms doubling to 2 s) and resumes
 //            when it is back, counting the outage (LinkStats).
-//   can      a SocketCAN CAN_RAW socket (hal/linux SocketCan) filtered to our six IDs plus error
+//   can      a SocketCAN CAN_RAW socket (hal/linux SocketCan) filtered to our ten IDs plus error
 //            frames, kernel receive timestamps, kernel drop counter. Interface down: reported,
 //            the socket stays bound and frames resume when it is up again; interface deleted:
 //            re-opened with back-off.
@@ -84,7 +84,7 @@ class FrameSource {
 std::unique_ptr<FrameSource> open_serial_source(const std::string& path, std::uint32_t baud,
                                                 bool wait, std::string& error);
 
-/// Opens a SocketCAN interface with filters for IDs base .. base + 5. A missing interface is an
+/// Opens a SocketCAN interface with filters for IDs base .. base + 9. A missing interface is an
 /// error unless `wait`.
 std::unique_ptr<FrameSource> open_can_source(const std::string& interface, std::uint16_t base_id,
                                              bool wait, std::string& error);

@@ -25,6 +25,10 @@ class FakeClock final : public Clock {
   /// Advances by `dt_us`, firing the attached timer at each period boundary crossed; calls
   /// `after_tick` after each fired tick (the main loop's turn), when given.
   void advance_us(std::uint64_t dt_us, const std::function<void()>& after_tick = {});
+  /// The core stalls for `dt_us` with every interrupt held off (an STM32 flash erase): time
+  /// passes, and the ticks of a running timer in that time collapse into one, delivered when the
+  /// stall ends (its interrupt stayed pending); the others are lost.
+  void stall_us(std::uint64_t dt_us);
 
  private:
   friend class FakeTimer;
@@ -46,6 +50,8 @@ class FakeTimer final : public SampleTimer {
   [[nodiscard]] bool running() const { return handler_ != nullptr; }
   [[nodiscard]] std::uint32_t rate_hz() const { return rate_hz_; }
   [[nodiscard]] std::uint64_t fired() const { return fired_; }
+  /// Ticks that fell into a stall and were never delivered.
+  [[nodiscard]] std::uint64_t lost() const { return lost_; }
   /// Refuse rates above this (fault injection; 0 = accept any).
   void set_max_rate_hz(std::uint32_t r) { max_rate_ = r; }
 
@@ -64,6 +70,7 @@ class FakeTimer final : public SampleTimer {
   std::uint64_t start_us_ = 0;
   std::uint64_t k_ = 0;
   std::uint64_t fired_ = 0;
+  std::uint64_t lost_ = 0;
 };
 
 class FakeWatchdog final : public Watchdog {

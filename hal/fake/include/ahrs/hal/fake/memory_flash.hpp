@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "ahrs/hal/fake/fake_time.hpp"
 #include "ahrs/hal/flash.hpp"
 
 namespace ahrs::hal::fake {
@@ -24,6 +25,11 @@ class MemoryFlash final : public FlashPage {
     flip_ = true;
   }
   [[nodiscard]] std::size_t erases() const { return erases_; }
+  /// Each later erase stalls `clock` for `us` (the STM32 stalls the core for a sector erase).
+  void stall_on_erase(FakeClock& clock, std::uint64_t us) {
+    stall_clock_ = &clock;
+    stall_us_ = us;
+  }
 
  private:
   [[nodiscard]] std::size_t DoSizeBytes() const override { return mem_.size(); }
@@ -38,6 +44,8 @@ class MemoryFlash final : public FlashPage {
   std::size_t flip_offset_ = 0;
   unsigned flip_bit_ = 0;
   std::size_t erases_ = 0;
+  FakeClock* stall_clock_ = nullptr;
+  std::uint64_t stall_us_ = 0;
 };
 
 }  // namespace ahrs::hal::fake

@@ -27,18 +27,23 @@ class MemoryUart final : public ByteStream {
   void set_unavailable(bool u) { unavailable_ = u; }
   /// Bytes for read().
   void push_rx(std::span<const std::byte> data);
+  /// Bytes the receiver reports lost (bytes_lost()).
+  void set_rx_lost(std::uint32_t n) { rx_lost_ = n; }
+  [[nodiscard]] std::size_t rx_pending() const { return rx_.size(); }
   [[nodiscard]] std::size_t write_calls() const { return write_calls_; }
 
  private:
   Result<std::size_t> DoWrite(std::span<const std::byte> data) override;
   [[nodiscard]] std::size_t DoWriteSpace() const override;
   Result<std::size_t> DoRead(std::span<std::byte> out, std::uint32_t timeout_ms) override;
+  [[nodiscard]] std::uint32_t DoBytesLost() const override { return rx_lost_; }
 
   std::size_t capacity_;
   std::deque<std::byte> queue_;
   std::vector<std::byte> all_;
   std::deque<std::byte> rx_;
   bool unavailable_ = false;
+  std::uint32_t rx_lost_ = 0;
   std::size_t write_calls_ = 0;
 };
 

@@ -22,12 +22,16 @@ class QueueCan final : public CanBus {
   void set_capacity(std::size_t c) { capacity_ = c; }
   void set_state(CanBusState s) { state_ = s; }
   void push_rx(const CanFrame& f) { rx_.push_back(f); }
+  void set_counters(const CanCounters& c) { counters_ = c; }
+  [[nodiscard]] std::size_t rx_pending() const { return rx_.size(); }
 
  private:
   Status DoSend(const CanFrame& frame) override;
   Result<CanFrame> DoReceive(std::uint32_t timeout_ms) override;
   [[nodiscard]] CanBusState DoState() const override { return state_; }
+  [[nodiscard]] CanCounters DoCounters() const override { return counters_; }
   [[nodiscard]] std::size_t DoTxSpace() const override {
+    if (state_ == CanBusState::kBusOff || state_ == CanBusState::kListenOnly) return 0;
     return tx_.size() >= capacity_ ? 0 : capacity_ - tx_.size();
   }
 
@@ -36,6 +40,7 @@ class QueueCan final : public CanBus {
   std::vector<CanFrame> all_;
   std::deque<CanFrame> rx_;
   CanBusState state_ = CanBusState::kErrorActive;
+  CanCounters counters_{};
 };
 
 }  // namespace ahrs::hal::fake

@@ -2,8 +2,8 @@
 // SysTick as the sample timer's fall-back when TIM2 does not work (a broken timer or an emulator
 // that does not model it must not leave the board without ticks). Two checks, both bounded:
 //  1. at start: TIM2_CNT must move within kCountCheckPolls polls;
-//  2. while running: SysTick counts TIM2's update interrupts over windows of at least 100 ms
-//     (and 2 periods); fewer than half or more than twice the expected number in a window
+//  2. while running: SysTick counts TIM2's update interrupts over windows of at least 200 ms
+//     (and 20 periods); fewer than 80 % or more than 120 % (+1) of the expected number in a window
 //     switches the ticks to SysTick for good. (QEMU's STM32F2xx timer counts but raises its update
 //     interrupt at the wrong times; this check catches that.)
 //
@@ -101,7 +101,7 @@ class Tim2SampleTimer final : public hal::SampleTimer {
   // Supervision of TIM2 (SysTick context; TIM2 only increments window_ticks_).
   volatile std::uint32_t window_ticks_ = 0;
   std::uint32_t window_ms_ = 0;
-  std::uint32_t window_len_ms_ = 100;
+  std::uint32_t window_len_ms_ = 200;
   std::uint32_t window_expected_ = 0;
   std::uint32_t bad_window_ticks_ = 0;
 };
