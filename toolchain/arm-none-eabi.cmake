@@ -20,6 +20,10 @@ set(CMAKE_ASM_FLAGS_INIT "${AHRS_MCU_FLAGS} -x assembler-with-cpp")
 # as target options, so that they hold even in a build tree configured with older cached flags.
 set(CMAKE_EXE_LINKER_FLAGS_INIT "${AHRS_MCU_FLAGS}")
 
+# Link-time optimisation for every target (firmware-flags.cmake, AHRS_FW_LTO_FLAGS). Symbols that
+# only assembly references must be [[gnu::used]] (startup.cpp: ahrs_fault_entry).
+set(CMAKE_INTERPROCEDURAL_OPTIMIZATION ON)
+
 set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)

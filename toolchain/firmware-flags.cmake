@@ -12,6 +12,16 @@ set(AHRS_FW_CXX_FLAGS -ffunction-sections -fdata-sections -fno-exceptions -fno-r
                       -fno-threadsafe-statics -fno-use-cxa-atexit -fno-unwind-tables
                       -fno-asynchronous-unwind-tables)
 
+# Link-time optimisation: every target of the image is built with it (the toolchain file sets
+# CMAKE_INTERPROCEDURAL_OPTIMIZATION, so CMake adds its -flto flags and uses gcc-ar for the
+# libraries); it takes about 8 % off the image (17 700 -> 16 328 bytes when it was introduced).
+# The link tests use these flags for the same effect.
+set(AHRS_FW_LTO_FLAGS -flto)
+# ... except syscalls.cpp (the heap guard): its _sbrk must be a plain object symbol. As LTO
+# bitcode it is dropped before the C library's _sbrk_r asks for it, and a malloc then fails to
+# link on `_sbrk' instead of on the guard's `ahrs_heap_is_forbidden' (stm32_heap_forbidden).
+set(AHRS_FW_SYSCALLS_FLAGS -fno-lto)
+
 # Link: our own start-up code (no crt0), newlib-nano, libnosys for the few syscalls newlib wants
 # (our syscalls.cpp overrides _sbrk to forbid the heap), unused sections dropped.
 set(AHRS_FW_LINK_FLAGS -nostartfiles -specs=nano.specs -specs=nosys.specs -Wl,--gc-sections

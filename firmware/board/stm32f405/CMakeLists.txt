@@ -17,6 +17,7 @@ set(AHRS_FW_BOARD_SOURCES
     ${CMAKE_CURRENT_SOURCE_DIR}/syscalls.cpp
     CACHE INTERNAL "")
 set(AHRS_FW_LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405.ld CACHE INTERNAL "")
+set_source_files_properties(syscalls.cpp PROPERTIES COMPILE_OPTIONS "${AHRS_FW_SYSCALLS_FLAGS}")
 
 # One image of the board from these sources: the real one, or a test image with one extra define.
 function(ahrs_board_image name)

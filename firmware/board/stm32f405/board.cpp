@@ -89,12 +89,18 @@ void Board::initialize() {
 
   clocks_ = hw::configure_clocks(settings_.clock);
   clock_.start(clocks_);
-  uart_ok_ = uart_.init(clocks_, settings_.baud).ok();
+  uart_ok_ = uart_.init(clocks_, settings_.baud, &clock_).ok();
   report_reset_and_clock();
   report_fault_record();
 
   spi_ok_ = spi_.init(clocks_).ok();
-  can_ok_ = settings_.can && can_.init(clocks_, 1'000'000, &clock_).ok();
+  // On the internal oscillator the bit timing cannot hold CAN's tolerance: listen only
+  // (docs/firmware.md, "Clock fall-back").
+  const hw::CanConfig can{.bitrate = 1'000'000,
+                          .listen_only = clocks_.fallback(),
+                          .accept_id = static_cast<std::uint16_t>(
+                              proto::CanLayout{fw::AppConfig{}.can_base_id}.command_request_id())};
+  can_ok_ = settings_.can && can_.init(clocks_, can, &clock_).ok();
 }
 
 void Board::report_reset_and_clock() {
@@ -148,7 +154,8 @@ fw::AppHal Board::app_hal() {
                     .watchdog = watchdog_,
                     .flash = flash_,
                     .uart = uart_ok_ ? &uart_ : nullptr,
-                    .can = can_ok_ ? &can_ : nullptr};
+                    .can = can_ok_ ? &can_ : nullptr,
+                    .uart_rx = uart_ok_ ? &uart_ : nullptr};
 }
 
 fw::AppConfig Board::app_config() const {
@@ -160,20 +167,29 @@ fw::AppConfig Board::app_config() const {
   return config;
 }
 
+const char* Board::can_text() const {
+  if (!can_ok_) return "off";
+  return clocks_.fallback() ? "listen-only" : "1mbit";
+}
+
 void Board::report_start(const fw::App& app, Status started) {
   const bool systick = timer_.on_systick_fallback();
   line_.str("tick=")
       .str(systick ? "systick fallback=tim2-not-counting" : "tim2")
       .str(" rate=")
-      .num(settings_.sample_rate_hz)
-      .str(" spi_hz=")
+      .num(settings_.sample_rate_hz);
+  send(systick ? fw::TextSeverity::kWarning : fw::TextSeverity::kNotice);
+  // The worst case, 57 characters: "spi_hz=1312500 spi=polled can=listen-only uart=921600 tx=dma"
+  // is 60, within kMaxText (61).
+  line_.str("spi_hz=")
       .num(spi_ok_ ? spi_.clock_hz() : 0)
       .str(" can=")
-      .str(can_ok_ ? "1mbit" : "off");
-  send(systick ? fw::TextSeverity::kWarning : fw::TextSeverity::kNotice);
-  line_.str("uart=")
+      .str(can_text())
+      .str(" uart=")
       .num(settings_.baud)
-      .str(" cal=")
+      .str(uart_.tx_dma() ? " tx=dma" : " tx=irq");
+  send(can_ok_ && clocks_.fallback() ? fw::TextSeverity::kWarning : fw::TextSeverity::kNotice);
+  line_.str("cal=")
       .str(proto::to_string(app.calibration_state()))
       .str(" start=")
       .str(started.str());

@@ -10,9 +10,11 @@
 // Boot messages are NMEA text sentences (text_sentence.hpp), e.g.
 //   $GPTXT,01,01,02,ahrs-fw 0.2 stm32f405 reset=pin*hh
 //   $GPTXT,01,01,02,clock=hse-pll fallback=0 sysclk=168000000 fault=none*hh
-//   $GPTXT,01,01,02,tick=tim2 rate=100 spi_hz=1312500 can=1mbit*hh
-//   $GPTXT,01,01,02,uart=115200 tx=dma cal=valid start=ok*hh
-// severity 01 (warning) for a fall-back, 00 (error) for a fault record or a failed start, and,
+//   $GPTXT,01,01,02,tick=tim2 rate=100*hh
+//   $GPTXT,01,01,02,spi_hz=1312500 can=1mbit uart=115200 tx=dma*hh
+//   $GPTXT,01,01,02,cal=valid start=ok*hh
+// severity 01 (warning) for a fall-back (can=listen-only on the internal oscillator), 00 (error)
+// for a fault record or a failed start, and,
 // should TIM2 be replaced by SysTick while running (see timers.hpp):
 //   $GPTXT,01,01,01,tick=systick fallback=tim2-rate tim2_ticks=0 expected=10*hh
 #pragma once
@@ -68,6 +70,7 @@ class Board {
 
  private:
   void send(fw::TextSeverity severity);
+  [[nodiscard]] const char* can_text() const;
   void report_reset_and_clock();
   void report_fault_record();
 

@@ -154,7 +154,9 @@ extern "C" void ahrs_default_handler() {
   ahrs::board::system_reset();
 }
 
-extern "C" void ahrs_fault_entry(const std::uint32_t* frame, std::uint32_t /*exc_return*/) {
+// Used: referenced only from the HardFault_Handler assembly (kept under LTO too).
+extern "C" [[gnu::used]] void ahrs_fault_entry(const std::uint32_t* frame,
+                                               std::uint32_t /*exc_return*/) {
   record_fault(read_ipsr(), frame);
   ahrs::board::system_reset();
 }
@@ -193,6 +195,8 @@ AHRS_WEAK_HANDLER(CAN1_SCE_IRQHandler);
 AHRS_WEAK_HANDLER(TIM2_IRQHandler);
 AHRS_WEAK_HANDLER(SPI1_IRQHandler);
 AHRS_WEAK_HANDLER(USART2_IRQHandler);
+AHRS_WEAK_HANDLER(DMA1_Stream6_IRQHandler);
+AHRS_WEAK_HANDLER(DMA2_Stream0_IRQHandler);
 #undef AHRS_WEAK_HANDLER
 
 namespace {
@@ -229,6 +233,8 @@ constexpr VectorTable make_vector_table() {
   t.irq[static_cast<unsigned>(hw::Irq::kTim2)] = TIM2_IRQHandler;
   t.irq[static_cast<unsigned>(hw::Irq::kSpi1)] = SPI1_IRQHandler;
   t.irq[static_cast<unsigned>(hw::Irq::kUsart2)] = USART2_IRQHandler;
+  t.irq[static_cast<unsigned>(hw::Irq::kDma1Stream6)] = DMA1_Stream6_IRQHandler;
+  t.irq[static_cast<unsigned>(hw::Irq::kDma2Stream0)] = DMA2_Stream0_IRQHandler;
   return t;
 }
 

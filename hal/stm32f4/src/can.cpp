@@ -9,10 +9,6 @@ namespace {
 
 constexpr Pin kRxPin{Port::kB, 8};
 constexpr Pin kTxPin{Port::kB, 9};
-constexpr std::uint32_t kIerBofie = 1u << 10;  // CAN_IER: bus-off interrupt enable
-constexpr std::uint32_t kIerEpvie = 1u << 9;   // error passive
-constexpr std::uint32_t kIerErrie = 1u << 15;  // error interrupt (gates the three above)
-constexpr std::uint32_t kMsrErri = 1u << 2;    // CAN_MSR: error interrupt flag, write 1 to clear
 Can1* g_can1 = nullptr;
 
 std::uint32_t pack(const std::array<std::byte, 8>& d, unsigned first) {
@@ -24,12 +20,34 @@ void unpack(std::uint32_t w, std::array<std::byte, 8>& d, unsigned first) {
   for (unsigned i = 0; i < 4; ++i) d[first + i] = static_cast<std::byte>((w >> (8 * i)) & 0xFF);
 }
 
+Can1::MailboxFrame to_mailbox(const CanFrame& frame) {
+  const std::uint32_t id = frame.extended ? can::TirExid::value(frame.id) | mask(can::Tir::kIde)
+                                          : can::TirStid::value(frame.id);
+  return {id | (frame.remote ? mask(can::Tir::kRtr) : 0u), can::TdtrDlc::value(frame.dlc),
+          pack(frame.data, 0), pack(frame.data, 4)};
+}
+
+/// Filter bank 0 in 32-bit identifier-list mode: exactly `id` as a standard data frame (IDE and
+/// RTR 0), twice (the bank's two list entries), into FIFO 0.
+void accept_only(std::uint16_t id) {
+  can::kFmr.set(can::Fmr::kFinit);
+  can::kFa1r.write(can::kFa1r.read() & ~1u);
+  can::kFm1r.write(can::kFm1r.read() | 1u);     // list mode
+  can::kFs1r.write(can::kFs1r.read() | 1u);     // single 32-bit scale
+  can::kFfa1r.write(can::kFfa1r.read() & ~1u);  // FIFO 0
+  can::filter_r1(0).write(can::TirStid::value(id));
+  can::filter_r2(0).write(can::TirStid::value(id));
+  can::kFa1r.write(can::kFa1r.read() | 1u);
+  can::kFmr.clear(can::Fmr::kFinit);
+}
+
 }  // namespace
 
-Status Can1::init(const ClockTree& tree, std::uint32_t bitrate, const hal::Clock* clock) {
-  const CanTiming t = can_timing_for(tree.pclk1_hz, bitrate);
-  if (!t.valid()) return StatusCode::kInvalidArgument;
+Status Can1::init(const ClockTree& tree, const CanConfig& config, const hal::Clock* clock) {
+  const CanTiming t = can_timing_for(tree.pclk1_hz, config.bitrate);
+  if (!t.valid() || config.accept_id > kCanMaxStandardId) return StatusCode::kInvalidArgument;
   clock_ = clock;
+  listen_only_ = config.listen_only;
   rcc::kApb1enr.set(rcc::Apb1enr::kCan1);
   (void)rcc::kApb1enr.read();
   configure_alternate(kRxPin, AltFn::kCan1, PinSpeed::kHigh, PinPull::kUp);
@@ -45,21 +63,15 @@ Status Can1::init(const ClockTree& tree, std::uint32_t bitrate, const hal::Clock
   // Automatic bus-off recovery, TX in request order, no automatic wake-up, retransmit on error.
   can::kMcr.write(mask(can::Mcr::kInrq, can::Mcr::kAbom, can::Mcr::kTxfp));
   can::kBtr.write(can::BtrBrp::value(t.brp - 1) | can::BtrTs1::value(t.ts1 - 1) |
-                  can::BtrTs2::value(t.ts2 - 1) | can::BtrSjw::value(t.sjw - 1));
-
-  // Filter bank 0: 32-bit mask mode, mask 0 -> accept every frame into FIFO 0.
-  can::kFmr.set(can::Fmr::kFinit);
-  can::kFa1r.write(can::kFa1r.read() & ~1u);
-  can::kFm1r.write(can::kFm1r.read() & ~1u);
-  can::kFs1r.write(can::kFs1r.read() | 1u);
-  can::kFfa1r.write(can::kFfa1r.read() & ~1u);
-  can::filter_r1(0).write(0);
-  can::filter_r2(0).write(0);
-  can::kFa1r.write(can::kFa1r.read() | 1u);
-  can::kFmr.clear(can::Fmr::kFinit);
+                  can::BtrTs2::value(t.ts2 - 1) | can::BtrSjw::value(t.sjw - 1) |
+                  (config.listen_only ? mask(can::Btr::kSilm) : 0u));
+  accept_only(config.accept_id);
 
   g_can1 = this;
-  can::kIer.write(kIerBofie | kIerEpvie | kIerErrie);
+  queue_head_ = 0;
+  queue_tail_ = 0;
+  can::kIer.write(can::kIerTmeie | can::kIerBofie | can::kIerEpvie | can::kIerErrie);
+  irq_enable(Irq::kCan1Tx, kCan1Priority);
   irq_enable(Irq::kCan1Sce, kCan1Priority);
 
   // Leave initialisation mode: the controller waits for 11 recessive bits (bus idle).
@@ -71,43 +83,93 @@ Status Can1::init(const ClockTree& tree, std::uint32_t bitrate, const hal::Clock
   return Status::Ok();
 }
 
+std::uint32_t Can1::now_ms() const {
+  return clock_ != nullptr ? static_cast<std::uint32_t>(clock_->now_us() / 1000) : 0;
+}
+
+void Can1::load_mailboxes() {
+  while (queue_tail_ != queue_head_) {
+    const std::uint32_t tsr = can::kTsr.read();
+    if ((tsr & (can::tsr_tme(0) | can::tsr_tme(1) | can::tsr_tme(2))) == 0) return;
+    const unsigned mb = can::TsrCode::get(tsr);  // the next empty mailbox
+    const MailboxFrame& m = queue_[queue_tail_ % kQueueFrames];
+    can::tdtr(mb).write(m.tdtr);
+    can::tdlr(mb).write(m.tdlr);
+    can::tdhr(mb).write(m.tdhr);
+    can::tir(mb).write(m.tir | mask(can::Tir::kTxrq));
+    loaded_ms_[mb] = now_ms();
+    queue_tail_ = queue_tail_ + 1;
+  }
+}
+
 Status Can1::DoSend(const CanFrame& frame) {
   if (!ready_) return StatusCode::kFailedPrecondition;
+  if (listen_only_) return StatusCode::kUnavailable;                     // never transmits
   if (can::kEsr.test(can::Esr::kBoff)) return StatusCode::kUnavailable;  // recovering (ABOM)
-  const std::uint32_t tsr = can::kTsr.read();
-  constexpr std::uint32_t kAnyEmpty = (1u << 26) | (1u << 27) | (1u << 28);
-  if ((tsr & kAnyEmpty) == 0) return StatusCode::kResourceExhausted;
-  const unsigned mb = can::TsrCode::get(tsr);  // next empty mailbox
-  const std::uint32_t id = frame.extended ? can::TirExid::value(frame.id) | mask(can::Tir::kIde)
-                                          : can::TirStid::value(frame.id);
-  can::tdtr(mb).write(can::TdtrDlc::value(frame.dlc));
-  can::tdlr(mb).write(pack(frame.data, 0));
-  can::tdhr(mb).write(pack(frame.data, 4));
-  can::tir(mb).write(id | (frame.remote ? mask(can::Tir::kRtr) : 0u) | mask(can::Tir::kTxrq));
+  service();
+  const MailboxFrame m = to_mailbox(frame);
+  CriticalSection cs;  // the TX interrupt moves the queue too
+  if (queue_head_ - queue_tail_ >= kQueueFrames) return StatusCode::kResourceExhausted;
+  queue_[queue_head_ % kQueueFrames] = m;
+  queue_head_ = queue_head_ + 1;
+  load_mailboxes();
   ++frames_sent_;
   return Status::Ok();
 }
 
+void Can1::on_tx_interrupt() {
+  const std::uint32_t tsr = can::kTsr.read();
+  std::uint32_t done = 0;
+  for (unsigned mb = 0; mb < 3; ++mb) {
+    if ((tsr & can::tsr_rqcp(mb)) == 0) continue;
+    done |= can::tsr_rqcp(mb);
+    // With automatic retransmission a request ends without TXOK only when it was aborted.
+    if ((tsr & can::tsr_txok(mb)) == 0) tx_aborted_ = tx_aborted_ + 1;
+  }
+  can::kTsr.write(done);  // rc_w1: clears RQCP, TXOK, ALST, TERR of those mailboxes
+  load_mailboxes();
+}
+
+void Can1::service() {
+  const std::uint32_t now = now_ms();
+  const std::uint32_t tsr = can::kTsr.read();
+  bool gave_up = false;
+  for (unsigned mb = 0; mb < 3; ++mb) {
+    const bool pending = (tsr & can::tsr_tme(mb)) == 0 && (tsr & can::tsr_abrq(mb)) == 0;
+    if (pending && now - loaded_ms_[mb] >= kTxTimeoutMs) {
+      can::kTsr.write(can::tsr_abrq(mb));  // counted when the abort completes (on_tx_interrupt)
+      gave_up = true;
+    }
+  }
+  if (gave_up && can::EsrLec::get(can::kEsr.read()) == can::kLecAckError) {
+    // Nobody acknowledges: what waits behind the aborted frames would only time out too.
+    CriticalSection cs;
+    tx_aborted_ = tx_aborted_ + (queue_head_ - queue_tail_);
+    queue_tail_ = queue_head_;
+  }
+  if (can::kRf0r.test(can::Rf0r::kFovr)) {
+    ++rx_overruns_;
+    can::kRf0r.write_bits(can::Rf0r::kFovr);  // rc_w1
+  }
+}
+
 std::size_t Can1::DoTxSpace() const {
-  if (!ready_ || can::kEsr.test(can::Esr::kBoff)) return 0;
+  if (!ready_ || listen_only_ || can::kEsr.test(can::Esr::kBoff)) return 0;
   const std::uint32_t tsr = can::kTsr.read();
   std::size_t empty = 0;
-  for (unsigned bit = 26; bit <= 28; ++bit) empty += (tsr >> bit) & 1u;  // TME0..TME2
-  return empty;
+  for (unsigned mb = 0; mb < 3; ++mb) empty += (tsr & can::tsr_tme(mb)) != 0 ? 1 : 0;
+  return empty + kQueueFrames - (queue_head_ - queue_tail_);
 }
 
 Result<CanFrame> Can1::DoReceive(std::uint32_t timeout_ms) {
   if (!ready_) return StatusCode::kFailedPrecondition;
+  service();
   const std::uint64_t start = clock_ != nullptr ? clock_->now_us() : 0;
   while (can::Rf0rFmp::get(can::kRf0r.read()) == 0) {
     if (timeout_ms == 0 || clock_ == nullptr ||
         clock_->now_us() - start >= std::uint64_t{timeout_ms} * 1000) {
       return StatusCode::kDeadlineExceeded;
     }
-  }
-  if (can::kRf0r.test(can::Rf0r::kFovr)) {
-    ++rx_overruns_;
-    can::kRf0r.write_bits(can::Rf0r::kFovr);  // rc_w1
   }
   CanFrame f{};
   const std::uint32_t rir = can::kRi0r.read();
@@ -125,10 +187,16 @@ Result<CanFrame> Can1::DoReceive(std::uint32_t timeout_ms) {
 
 CanBusState Can1::DoState() const {
   if (!ready_) return CanBusState::kBusOff;
+  if (listen_only_) return CanBusState::kListenOnly;
   const std::uint32_t esr = can::kEsr.read();
   if ((esr & mask(can::Esr::kBoff)) != 0) return CanBusState::kBusOff;
   if ((esr & mask(can::Esr::kEpvf)) != 0) return CanBusState::kErrorPassive;
   return CanBusState::kErrorActive;
+}
+
+hal::CanCounters Can1::DoCounters() const {
+  return {
+      .bus_off_events = bus_off_events_, .tx_aborted = tx_aborted_, .rx_overruns = rx_overruns_};
 }
 
 std::uint8_t Can1::tx_error_count() const {
@@ -137,10 +205,14 @@ std::uint8_t Can1::tx_error_count() const {
 
 void Can1::on_status_change() {
   if (can::kEsr.test(can::Esr::kBoff)) bus_off_events_ = bus_off_events_ + 1;
-  can::kMsr.write(kMsrErri);  // rc_w1
+  can::kMsr.write(can::kMsrErri);  // rc_w1
 }
 
 }  // namespace ahrs::hal::stm32f4
+
+extern "C" void CAN1_TX_IRQHandler() {
+  if (ahrs::hal::stm32f4::g_can1 != nullptr) ahrs::hal::stm32f4::g_can1->on_tx_interrupt();
+}
 
 extern "C" void CAN1_SCE_IRQHandler() {
   if (ahrs::hal::stm32f4::g_can1 != nullptr) ahrs::hal::stm32f4::g_can1->on_status_change();

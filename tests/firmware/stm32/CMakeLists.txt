@@ -12,6 +12,8 @@
 #                         recurses without bound into the MPU guard region at the bottom of the
 #                         stack; the fault handler (on its own stack) records it and resets, the
 #                         second boot reports the overflow and runs on
+#   stm32_qemu_rx         the receive line: bytes written to QEMU's -serial stdio reach the app of
+#                         the real image (uart_rx_bytes in the status); every byte accounted for
 #   stm32_qemu_fault      boots ahrs-fw-faulttest (the same sources with AHRS_FW_TEST_FAULT_AFTER_MS):
 #                         it hits an undefined instruction, the fault handler records it and
 #                         resets, the second boot reports exactly that fault and runs on
@@ -64,3 +66,8 @@ ahrs_qemu_boot_test(stm32_qemu_clock_fallback ${AHRS_FIRMWARE_CLOCK_IMAGE} --sec
                     --clock-text "clock=hsi-pll fallback=1 sysclk=168000000 fault=hse-not-ready")
 ahrs_qemu_boot_test(stm32_qemu_stack_overflow ${AHRS_FIRMWARE_STACK_IMAGE} --seconds 5
                     --min-status 3 --fault stack --nm ${AHRS_ARM_NM})
+
+add_test(NAME stm32_qemu_rx
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_rx.py
+                 --qemu ${AHRS_QEMU_SYSTEM_ARM} --image ${AHRS_FIRMWARE_IMAGE} --seconds 4)
+set_tests_properties(stm32_qemu_rx PROPERTIES LABELS "qemu;firmware" TIMEOUT 60)

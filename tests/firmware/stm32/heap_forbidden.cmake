@@ -15,7 +15,7 @@ if(NOT EXISTS "${CXX}")
 endif()
 include(${SOURCE_DIR}/toolchain/firmware-flags.cmake)
 set(board ${SOURCE_DIR}/firmware/board/stm32f405)
-set(flags ${AHRS_FW_MCU_FLAGS} ${AHRS_FW_CXX_FLAGS} -std=c++20 -Os -I${board}
+set(flags ${AHRS_FW_MCU_FLAGS} ${AHRS_FW_CXX_FLAGS} ${AHRS_FW_LTO_FLAGS} -std=c++20 -Os -I${board}
           -I${SOURCE_DIR}/hal/stm32f4/include -I${SOURCE_DIR}/hal/include
           -I${SOURCE_DIR}/common/include)
 file(REMOVE_RECURSE ${WORK_DIR})
@@ -25,7 +25,11 @@ set(objects "")
 foreach(src ${board}/startup.cpp ${board}/syscalls.cpp
             ${SOURCE_DIR}/hal/stm32f4/src/clock_tree.cpp)
   get_filename_component(stem ${src} NAME_WE)
-  execute_process(COMMAND ${CXX} ${flags} -c ${src} -o ${WORK_DIR}/${stem}.o
+  set(extra "")
+  if(stem STREQUAL "syscalls")
+    set(extra ${AHRS_FW_SYSCALLS_FLAGS})  # as in the image (firmware-flags.cmake)
+  endif()
+  execute_process(COMMAND ${CXX} ${flags} ${extra} -c ${src} -o ${WORK_DIR}/${stem}.o
                   RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_VARIABLE out)
   if(NOT rc EQUAL 0)
     message(FATAL_ERROR "heap_forbidden: compiling ${src} failed:\n${err}")

@@ -172,7 +172,7 @@ def boot_texts(lines, out):
     return texts
 
 
-BANNER = ("ahrs-fw ", "clock=", "tick=", "uart=")  # the lines every boot prints, in order
+BANNER = ("ahrs-fw ", "clock=", "tick=", "spi_hz=", "cal=")  # the lines every boot prints, in order
 
 
 STATUS_FIELDS = ("uptime", "samples", "uart_dropped", "spi_faults", "version", "wdg", "rate",

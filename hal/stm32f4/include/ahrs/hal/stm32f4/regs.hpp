@@ -21,6 +21,8 @@ inline constexpr std::uintptr_t kSpi1Base = 0x4001'3000;
 inline constexpr std::uintptr_t kGpioABase = 0x4002'0000;
 inline constexpr std::uintptr_t kGpioStride = 0x400;  ///< GPIOB = GPIOA + 0x400, ...
 inline constexpr std::uintptr_t kRccBase = 0x4002'3800;
+inline constexpr std::uintptr_t kDma1Base = 0x4002'6000;
+inline constexpr std::uintptr_t kDma2Base = 0x4002'6400;
 inline constexpr std::uintptr_t kFlashIfBase = 0x4002'3C00;
 inline constexpr std::uintptr_t kDbgmcuBase = 0xE004'2000;
 
@@ -69,6 +71,8 @@ enum class Ahb1enr : std::uint32_t {
   kGpioB = 1u << 1,
   kGpioC = 1u << 2,
   kCcmDataRam = 1u << 20,
+  kDma1 = 1u << 21,
+  kDma2 = 1u << 22,
 };
 inline constexpr Reg<Ahb1enr> kAhb1enr{kRccBase + 0x30};
 
@@ -182,6 +186,7 @@ enum class Cr1 : std::uint32_t {
   kTxeie = 1u << 7,
   kUe = 1u << 13,
 };
+enum class Cr3 : std::uint32_t { kDmar = 1u << 6, kDmat = 1u << 7 };
 struct Regs {
   std::uintptr_t base;
   [[nodiscard]] constexpr Reg<Sr> sr() const { return Reg<Sr>{base + 0x00}; }
@@ -189,9 +194,52 @@ struct Regs {
   [[nodiscard]] constexpr Reg<> brr() const { return Reg<>{base + 0x08}; }
   [[nodiscard]] constexpr Reg<Cr1> cr1() const { return Reg<Cr1>{base + 0x0C}; }
   [[nodiscard]] constexpr Reg<> cr2() const { return Reg<>{base + 0x10}; }
-  [[nodiscard]] constexpr Reg<> cr3() const { return Reg<>{base + 0x14}; }
+  [[nodiscard]] constexpr Reg<Cr3> cr3() const { return Reg<Cr3>{base + 0x14}; }
 };
 }  // namespace usart
+
+// ---------------------------------------------------------------------------------------------
+// DMA controllers (RM0090 section 10.5): 8 streams each; request mapping in tables 42 and 43.
+namespace dma {
+enum class Cr : std::uint32_t {
+  kEn = 1u << 0,
+  kTeie = 1u << 2,   ///< transfer error interrupt
+  kTcie = 1u << 4,   ///< transfer complete interrupt
+  kMinc = 1u << 10,  ///< memory address increments
+};
+using CrDir = Field<6, 2>;     ///< 0 peripheral-to-memory, 1 memory-to-peripheral
+using CrPl = Field<16, 2>;     ///< priority: 0 low .. 3 very high
+using CrChsel = Field<25, 3>;  ///< request channel 0..7
+inline constexpr std::uint32_t kDirPeripheralToMemory = 0, kDirMemoryToPeripheral = 1;
+/// Interrupt flags of stream s in LISR/HISR (and LIFCR/HIFCR): 6 bits per stream at these
+/// offsets within the register (streams 0-3 in the low, 4-7 in the high register).
+constexpr unsigned flag_shift(unsigned stream) {
+  constexpr unsigned kShift[4] = {0, 6, 16, 22};
+  return kShift[stream % 4];
+}
+inline constexpr std::uint32_t kFlagTc = 1u << 5, kFlagTe = 1u << 3, kFlagAll = 0x3Du;
+struct Stream {
+  std::uintptr_t controller;
+  unsigned number;
+  [[nodiscard]] constexpr std::uintptr_t at(std::uintptr_t off) const {
+    return controller + 0x10 + 0x18 * number + off;
+  }
+  [[nodiscard]] constexpr Reg<Cr> cr() const { return Reg<Cr>{at(0x00)}; }
+  [[nodiscard]] constexpr Reg<> ndtr() const { return Reg<>{at(0x04)}; }
+  [[nodiscard]] constexpr Reg<> par() const { return Reg<>{at(0x08)}; }
+  [[nodiscard]] constexpr Reg<> m0ar() const { return Reg<>{at(0x0C)}; }
+  [[nodiscard]] constexpr Reg<> fcr() const { return Reg<>{at(0x14)}; }
+  /// LISR or HISR, and LIFCR or HIFCR.
+  [[nodiscard]] constexpr Reg<> isr() const { return Reg<>{controller + (number < 4 ? 0 : 4)}; }
+  [[nodiscard]] constexpr Reg<> ifcr() const {
+    return Reg<>{controller + (number < 4 ? 0x08 : 0x0C)};
+  }
+  /// This stream's flags (kFlagTc, kFlagTe...) as they sit in isr()/ifcr().
+  [[nodiscard]] constexpr std::uint32_t flags(std::uint32_t f) const {
+    return f << flag_shift(number);
+  }
+};
+}  // namespace dma
 
 // ---------------------------------------------------------------------------------------------
 // SPI (RM0090 section 28.5)
@@ -281,10 +329,23 @@ enum class Tsr : std::uint32_t {
   kTme1 = 1u << 27,
   kTme2 = 1u << 28,
 };
-using TsrCode = Field<24, 2>;  ///< number of the next free TX mailbox
+/// TSR bits of mailbox mb: RQCP (request completed), TXOK, ABRQ (abort), TME (empty).
+constexpr std::uint32_t tsr_rqcp(unsigned mb) { return 1u << (8 * mb); }
+constexpr std::uint32_t tsr_txok(unsigned mb) { return 1u << (8 * mb + 1); }
+constexpr std::uint32_t tsr_abrq(unsigned mb) { return 1u << (8 * mb + 7); }
+constexpr std::uint32_t tsr_tme(unsigned mb) { return 1u << (26 + mb); }
+/// CAN_IER bits.
+inline constexpr std::uint32_t kIerTmeie = 1u << 0;   ///< transmit mailbox empty
+inline constexpr std::uint32_t kIerEpvie = 1u << 9;   ///< error passive
+inline constexpr std::uint32_t kIerBofie = 1u << 10;  ///< bus-off
+inline constexpr std::uint32_t kIerErrie = 1u << 15;  ///< error interrupt (gates the two above)
+inline constexpr std::uint32_t kMsrErri = 1u << 2;    ///< CAN_MSR error interrupt flag, rc_w1
+using TsrCode = Field<24, 2>;                         ///< number of the next free TX mailbox
 enum class Rf0r : std::uint32_t { kFull = 1u << 3, kFovr = 1u << 4, kRfom = 1u << 5 };
 using Rf0rFmp = Field<0, 2>;  ///< messages pending in FIFO 0
 enum class Esr : std::uint32_t { kEwgf = 1u << 0, kEpvf = 1u << 1, kBoff = 1u << 2 };
+using EsrLec = Field<4, 3>;  ///< last error code: 3 = acknowledgement error (nobody ACKed)
+inline constexpr std::uint32_t kLecAckError = 3;
 using EsrTec = Field<16, 8>;
 using EsrRec = Field<24, 8>;
 enum class Btr : std::uint32_t { kLbkm = 1u << 30, kSilm = 1u << 31 };
@@ -381,12 +442,15 @@ inline constexpr std::uint32_t kRasrXn = 1u << 28;  ///< no instruction fetch
 
 /// STM32F405 interrupt numbers (RM0090 table 61) of the peripherals this project uses.
 enum class Irq : unsigned {
+  kDma1Stream6 = 17,
   kCan1Tx = 19,
   kCan1Rx0 = 20,
   kCan1Sce = 22,
   kTim2 = 28,
   kSpi1 = 35,
   kUsart2 = 38,
+  kDma2Stream0 = 56,
+  kDma2Stream3 = 59,
 };
 inline constexpr unsigned kIrqCount = 82;  ///< F405 vector table: 16 + 82 entries
 
