@@ -17,6 +17,23 @@ std::span<const std::byte> as_bytes(const char* p, std::size_t n) {
   return {reinterpret_cast<const std::byte*>(p), n};
 }
 
+/// Whole seconds of `us`, by shift and subtract: no 64-bit division (the M4 has none, and the
+/// library routine costs 700 bytes of flash for this one use).
+std::uint32_t whole_seconds(std::uint64_t us) {
+  constexpr std::uint64_t kUsPerS = 1'000'000;
+  std::uint64_t rest = 0;
+  std::uint32_t s = 0;
+  for (int bit = 63; bit >= 0; --bit) {
+    rest = (rest << 1) | ((us >> bit) & 1U);
+    s <<= 1;  // the quotient fits 32 bits (136 years); its higher bits fall off
+    if (rest >= kUsPerS) {
+      rest -= kUsPerS;
+      s |= 1U;
+    }
+  }
+  return s;
+}
+
 }  // namespace
 
 App::App(const AppHal& hal, const AppConfig& config) : hal_(hal), config_(config), adc_(hal.spi) {}
@@ -59,9 +76,17 @@ void App::on_tick() {
   const std::uint32_t tick = ticks_.load(std::memory_order_relaxed);
   ticks_.store(tick + 1, std::memory_order_relaxed);
   last_tick_us32_.store(static_cast<std::uint32_t>(hal_.clock.now_us()), std::memory_order_relaxed);
+  // The last read did not end within a period (a stuck bus or DMA): give it up; its handler
+  // call counts it as an SPI fault.
+  if (adc_.busy()) adc_.abort();
+  reading_counter_ = tick;
+  if (!adc_.start_read(*this).ok()) {
+    spi_faults_.store(spi_faults_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+  }
+}
 
-  RawSample sample{};
-  const AdcReadReport report = adc_.read(sample);
+void App::on_adc_read(const AdcReadReport& report, const RawSample& sample) {
+  const std::uint32_t tick = reading_counter_;
   if (!report.status.ok()) {
     // No frame: the host sees a gap in the counter, the status message says why.
     spi_faults_.store(spi_faults_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
@@ -213,7 +238,7 @@ proto::CanState App::can_state() const {
 proto::BoardStatus App::board_status() const {
   const AppCounters c = counters();
   proto::BoardStatus s;
-  s.uptime_s = static_cast<std::uint32_t>((hal_.clock.now_us() - start_us_) / 1'000'000);
+  s.uptime_s = whole_seconds(hal_.clock.now_us() - start_us_);
   s.samples = c.samples;
   s.uart_frames_dropped = c.uart_frames_dropped;
   s.spi_faults = c.spi_faults;
@@ -306,8 +331,8 @@ void App::skip_ticks() {
   const std::uint32_t period_us = 1'000'000 / config_.sample_rate_hz;
   const std::uint32_t since_last_us = static_cast<std::uint32_t>(hal_.clock.now_us()) -
                                       last_tick_us32_.load(std::memory_order_relaxed);
-  const std::uint64_t slots =
-      (std::uint64_t{since_last_us} + period_us + period_us / 2) / period_us;
+  // The stall is below a second: no overflow.
+  const std::uint32_t slots = (since_last_us + period_us + period_us / 2) / period_us;
   if (slots <= 1) return;
   const auto skipped = static_cast<std::uint32_t>(slots - 1);
   ticks_.store(ticks_.load(std::memory_order_relaxed) + skipped, std::memory_order_relaxed);

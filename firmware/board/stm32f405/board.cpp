@@ -179,10 +179,11 @@ void Board::report_start(const fw::App& app, Status started) {
       .str(" rate=")
       .num(settings_.sample_rate_hz);
   send(systick ? fw::TextSeverity::kWarning : fw::TextSeverity::kNotice);
-  // The worst case, 57 characters: "spi_hz=1312500 spi=polled can=listen-only uart=921600 tx=dma"
-  // is 60, within kMaxText (61).
+  // The longest, "spi_hz=1312500 spi=polled can=listen-only uart=921600 tx=irq", is 60
+  // characters, within kMaxText (61).
   line_.str("spi_hz=")
       .num(spi_ok_ ? spi_.clock_hz() : 0)
+      .str(spi_.dma() ? " spi=dma" : " spi=polled")
       .str(" can=")
       .str(can_text())
       .str(" uart=")

@@ -11,7 +11,7 @@
 //   $GPTXT,01,01,02,ahrs-fw 0.2 stm32f405 reset=pin*hh
 //   $GPTXT,01,01,02,clock=hse-pll fallback=0 sysclk=168000000 fault=none*hh
 //   $GPTXT,01,01,02,tick=tim2 rate=100*hh
-//   $GPTXT,01,01,02,spi_hz=1312500 can=1mbit uart=115200 tx=dma*hh
+//   $GPTXT,01,01,02,spi_hz=1312500 spi=dma can=1mbit uart=115200 tx=dma*hh
 //   $GPTXT,01,01,02,cal=valid start=ok*hh
 // severity 01 (warning) for a fall-back (can=listen-only on the internal oscillator), 00 (error)
 // for a fault record or a failed start, and,

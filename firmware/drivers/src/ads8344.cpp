@@ -17,30 +17,51 @@ bool reply_ok(std::span<const std::byte> rx, std::size_t i) {
 
 }  // namespace
 
-Status Ads8344::read_burst(std::span<const std::uint8_t> channels,
-                           std::span<std::uint16_t> codes_out) {
+Status Ads8344::prepare(std::span<const std::uint8_t> channels) {
   const std::size_t n = channels.size();
-  if (n == 0 || n > kMaxBurst || codes_out.size() != n) return StatusCode::kInvalidArgument;
-  std::fill(codes_out.begin(), codes_out.end(), std::uint16_t{0});
-
-  std::array<std::byte, kMaxBurstBytes> tx{};
-  std::array<std::byte, kMaxBurstBytes> rx{};
-  const std::size_t bytes = kAds8344BytesPerConversion * n + 1;
+  if (n == 0 || n > kMaxBurst) return StatusCode::kInvalidArgument;
   for (std::size_t i = 0; i < n; ++i) {
     if (channels[i] >= kAds8344Channels) return StatusCode::kInvalidArgument;
-    tx[3 * i] =
+    tx_[3 * i] =
         ads8344_control(channels[i], Ads8344Input::kSingleEnded, Ads8344PowerMode::kExternalClock);
-    tx[3 * i + 1] = kZero;
-    tx[3 * i + 2] = kZero;
+    tx_[3 * i + 1] = kZero;
+    tx_[3 * i + 2] = kZero;
   }
-  tx[bytes - 1] = kZero;  // clocks out the last D0; no new start bit
+  tx_[3 * n] = kZero;  // clocks out the last D0; no new start bit
+  n_ = n;
+  return Status::Ok();
+}
 
-  const std::span<const std::byte> txs(tx.data(), bytes);
-  const std::span<std::byte> rxs(rx.data(), bytes);
-  if (Status s = bus_.transfer(cs_, txs, rxs); !s.ok()) return s;
+Status Ads8344::run_burst(std::span<const std::uint8_t> channels) {
+  if (Status s = prepare(channels); !s.ok()) return s;
+  const std::size_t bytes = kAds8344BytesPerConversion * n_ + 1;
+  return bus_.transfer(cs_, std::span<const std::byte>(tx_.data(), bytes),
+                       std::span<std::byte>(rx_.data(), bytes));
+}
 
+Status Ads8344::read_burst(std::span<const std::uint8_t> channels,
+                           std::span<std::uint16_t> codes_out) {
+  if (codes_out.size() != channels.size()) {
+    std::fill(codes_out.begin(), codes_out.end(), std::uint16_t{0});
+    return StatusCode::kInvalidArgument;
+  }
+  return finish_burst(run_burst(channels), codes_out);
+}
+
+Status Ads8344::start_burst(std::span<const std::uint8_t> channels, hal::SpiCompletion& done) {
+  if (Status s = prepare(channels); !s.ok()) return s;
+  const std::size_t bytes = kAds8344BytesPerConversion * n_ + 1;
+  return bus_.start_transfer(cs_, std::span<const std::byte>(tx_.data(), bytes),
+                             std::span<std::byte>(rx_.data(), bytes), done);
+}
+
+Status Ads8344::finish_burst(Status bus_status, std::span<std::uint16_t> codes_out) const {
+  std::fill(codes_out.begin(), codes_out.end(), std::uint16_t{0});
+  if (!bus_status.ok()) return bus_status;
+  if (codes_out.size() != n_) return StatusCode::kInvalidArgument;
+  const std::span<const std::byte> rxs(rx_.data(), kAds8344BytesPerConversion * n_ + 1);
   bool any_nonzero = false;
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < n_; ++i) {
     if (!reply_ok(rxs, i)) {
       std::fill(codes_out.begin(), codes_out.end(), std::uint16_t{0});
       return StatusCode::kDataLoss;
@@ -84,7 +105,7 @@ Result<std::uint16_t> Ads8344::read_one(std::uint8_t channel, Ads8344Input input
 }
 
 AdcPair::AdcPair(hal::SpiBus& bus, const AdcChannelMap& map)
-    : chips_{Ads8344(bus, 0), Ads8344(bus, 1)} {
+    : bus_(bus), chips_{Ads8344(bus, 0), Ads8344(bus, 1)} {
   for (std::size_t ch = 0; ch < kChannelCount; ++ch) {
     const auto& e = map.entries[ch];
     const std::size_t c = e.chip & 1U;
@@ -95,27 +116,69 @@ AdcPair::AdcPair(hal::SpiBus& bus, const AdcChannelMap& map)
   }
 }
 
-AdcReadReport AdcPair::read(RawSample& out) {
-  AdcReadReport report;
-  for (std::size_t c = 0; c < chips_.size(); ++c) {
-    const std::size_t n = slots_[c];
-    if (n == 0) continue;
-    std::array<std::uint16_t, kAds8344Channels> codes{};
-    const Status s = chips_[c].read_burst(std::span<const std::uint8_t>(slot_input_[c].data(), n),
-                                          std::span<std::uint16_t>(codes.data(), n));
-    if (!s.ok()) {
-      report.failed_chips = static_cast<std::uint8_t>(report.failed_chips | (1U << c));
-      if (report.status.ok()) report.status = s;
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint8_t ch = slot_channel_[c][i];
-      out.codes[ch] = codes[i];
-      if (s.ok() && (codes[i] == 0 || codes[i] == 0xFFFF)) {
-        report.railed_channels = static_cast<std::uint16_t>(report.railed_channels | (1U << ch));
-      }
+void AdcPair::take_chip(std::size_t c, Status bus_status) {
+  const std::size_t n = slots_[c];
+  std::array<std::uint16_t, kAds8344Channels> codes{};
+  const Status s = chips_[c].finish_burst(bus_status, std::span<std::uint16_t>(codes.data(), n));
+  if (!s.ok()) {
+    report_.failed_chips = static_cast<std::uint8_t>(report_.failed_chips | (1U << c));
+    if (report_.status.ok()) report_.status = s;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t ch = slot_channel_[c][i];
+    sample_.codes[ch] = codes[i];
+    if (s.ok() && (codes[i] == 0 || codes[i] == 0xFFFF)) {
+      report_.railed_channels = static_cast<std::uint16_t>(report_.railed_channels | (1U << ch));
     }
   }
-  return report;
+}
+
+AdcReadReport AdcPair::read(RawSample& out) {
+  report_ = AdcReadReport{};
+  for (std::size_t c = 0; c < chips_.size(); ++c) {
+    if (slots_[c] == 0) continue;
+    take_chip(c, chips_[c].run_burst(inputs(c)));
+  }
+  out = sample_;
+  return report_;
+}
+
+Status AdcPair::start_read(AdcReadHandler& handler) {
+  if (busy_) return StatusCode::kResourceExhausted;
+  handler_ = &handler;
+  report_ = AdcReadReport{};
+  sample_ = RawSample{};
+  aborting_ = false;
+  busy_ = true;
+  start_chips_from(0);
+  return Status::Ok();
+}
+
+void AdcPair::start_chips_from(std::size_t c) {
+  // On a bus without DMA each burst ends inside start_burst(): on_spi_done() then runs the next
+  // chip from there, and this loop only returns.
+  for (; c < chips_.size(); ++c) {
+    if (slots_[c] == 0) continue;
+    chip_ = c;
+    const Status s =
+        aborting_ ? Status(StatusCode::kDeadlineExceeded) : chips_[c].start_burst(inputs(c), *this);
+    if (s.ok()) return;
+    take_chip(c, s);  // not started: this chip failed
+  }
+  busy_ = false;
+  handler_->on_adc_read(report_, sample_);
+}
+
+void AdcPair::on_spi_done(Status status) {
+  const std::size_t c = chip_;
+  take_chip(c, status);
+  start_chips_from(c + 1);
+}
+
+void AdcPair::abort() {
+  if (!busy_) return;
+  aborting_ = true;
+  bus_.abort();  // the burst in flight ends with kDeadlineExceeded; the chips after it too
 }
 
 }  // namespace ahrs::fw

@@ -83,8 +83,8 @@ Status Can1::init(const ClockTree& tree, const CanConfig& config, const hal::Clo
   return Status::Ok();
 }
 
-std::uint32_t Can1::now_ms() const {
-  return clock_ != nullptr ? static_cast<std::uint32_t>(clock_->now_us() / 1000) : 0;
+std::uint32_t Can1::now_us32() const {
+  return clock_ != nullptr ? static_cast<std::uint32_t>(clock_->now_us()) : 0;
 }
 
 void Can1::load_mailboxes() {
@@ -97,7 +97,7 @@ void Can1::load_mailboxes() {
     can::tdlr(mb).write(m.tdlr);
     can::tdhr(mb).write(m.tdhr);
     can::tir(mb).write(m.tir | mask(can::Tir::kTxrq));
-    loaded_ms_[mb] = now_ms();
+    loaded_us32_[mb] = now_us32();
     queue_tail_ = queue_tail_ + 1;
   }
 }
@@ -131,12 +131,12 @@ void Can1::on_tx_interrupt() {
 }
 
 void Can1::service() {
-  const std::uint32_t now = now_ms();
+  const std::uint32_t now = now_us32();
   const std::uint32_t tsr = can::kTsr.read();
   bool gave_up = false;
   for (unsigned mb = 0; mb < 3; ++mb) {
     const bool pending = (tsr & can::tsr_tme(mb)) == 0 && (tsr & can::tsr_abrq(mb)) == 0;
-    if (pending && now - loaded_ms_[mb] >= kTxTimeoutMs) {
+    if (pending && now - loaded_us32_[mb] >= kTxTimeoutMs * 1000) {
       can::kTsr.write(can::tsr_abrq(mb));  // counted when the abort completes (on_tx_interrupt)
       gave_up = true;
     }

@@ -84,7 +84,7 @@ Status Tim2SampleTimer::DoStart(std::uint32_t rate_hz, hal::TickHandler& handler
   // A window of >= 200 ms and >= 20 periods: the phase of the window moves the count by one,
   // 5 % at most, well inside the +-20 % the check allows.
   window_len_ms_ = 20'000 / rate_hz > 200 ? 20'000 / rate_hz : 200;
-  window_expected_ = static_cast<std::uint32_t>(std::uint64_t{rate_hz} * window_len_ms_ / 1000);
+  window_expected_ = rate_hz * window_len_ms_ / 1000;  // <= 10 kHz x 20 s: fits 32 bits
   g_tim2 = this;
 
   if (!tim2_counts()) {

@@ -5,6 +5,7 @@
 
 #include "ahrs/common/calibration.hpp"
 #include "ahrs/common/can_layout.hpp"
+#include "ahrs/hal/fake/deferred_spi.hpp"
 #include "app_fixture.hpp"
 
 namespace ahrs {
@@ -198,5 +199,58 @@ TEST(AppLinks, AnInstantStoreLeavesNoGap) {
   for (const auto& s : d.status) EXPECT_FALSE(s.sample_gap);
 }
 
+/// The board's HAL with `bus` in place of its SPI bus.
+fw::AppHal on_bus(FakeBoard& b, hal::SpiBus& bus) {
+  const fw::AppHal h = b.hal();
+  return fw::AppHal{bus, h.clock, h.timer, h.watchdog, h.flash, h.uart, nullptr};
+}
+fw::AppConfig frames_only() {
+  fw::AppConfig cfg;
+  cfg.uart_status = false;
+  return cfg;
+}
+
+// With a DMA bus the tick only starts the read: the set is queued when the second burst ends,
+// under the counter of the tick that started it.
+TEST(AppAsyncAdc, TheSetIsQueuedWhenItsReadEnds) {
+  FakeBoard b;
+  hal::fake::DeferredSpi dma(b.spi);
+  fw::App app(on_bus(b, dma), frames_only());
+  ASSERT_TRUE(app.start().ok());
+  b.clock.advance_us(10'000);  // tick 0: burst 1 (chip 0) starts
+  EXPECT_EQ(dma.started(), 1u);
+  EXPECT_EQ(app.counters().samples, 0u);
+  ASSERT_TRUE(dma.complete());  // chip 0 done: chip 1 starts
+  EXPECT_EQ(dma.started(), 2u);
+  EXPECT_EQ(app.counters().samples, 0u);
+  ASSERT_TRUE(dma.complete());  // chip 1 done: the set is queued
+  EXPECT_FALSE(dma.pending());
+  EXPECT_EQ(app.counters().samples, 1u);
+  (void)app.poll();
+  const test::Decoded d = decode(b.uart.written_text());
+  ASSERT_EQ(d.frames.size(), 1u);
+  EXPECT_EQ(d.frames[0].counter, 0u);
+  for (std::size_t ch = 0; ch < kChannelCount; ++ch) {
+    EXPECT_EQ(d.frames[0].sample.codes[ch], b.expected_code(ch)) << ch;
+  }
+}
+
+TEST(AppAsyncAdc, AReadStillRunningAtTheNextTickIsGivenUpAndCounted) {
+  FakeBoard b;
+  hal::fake::DeferredSpi dma(b.spi);
+  fw::App app(on_bus(b, dma), frames_only());
+  ASSERT_TRUE(app.start().ok());
+  b.clock.advance_us(10'000);  // tick 0 starts; the bus never finishes it
+  b.clock.advance_us(10'000);  // tick 1: tick 0's read is aborted, tick 1's starts
+  EXPECT_EQ(dma.aborted(), 1u);
+  EXPECT_EQ(app.counters().spi_faults, 1u);
+  ASSERT_TRUE(dma.complete());
+  ASSERT_TRUE(dma.complete());
+  (void)app.poll();
+  const test::Decoded d = decode(b.uart.written_text());
+  ASSERT_EQ(d.frames.size(), 1u);
+  EXPECT_EQ(d.frames[0].counter, 1u);  // the host sees tick 0 missing
+  EXPECT_EQ(app.counters().samples, 1u);
+}
 }  // namespace
 }  // namespace ahrs

@@ -4,7 +4,7 @@ ahrs_add_gtest(test_fw_sensor_model
   SOURCES test_sensor_model.cpp
   LIBS ahrs_hal_linux ahrs_board_sim ahrs_common tomlplusplus::tomlplusplus)
 ahrs_add_gtest(test_fw_hal_backends
-  SOURCES test_hal_backends.cpp
+  SOURCES test_hal_backends.cpp test_spi_conformance.cpp
   LIBS ahrs_hal_linux ahrs_hal_fake ahrs_common)
 ahrs_add_gtest(test_fw_board_sim
   SOURCES test_board_sim.cpp

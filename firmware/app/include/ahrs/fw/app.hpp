@@ -106,7 +106,7 @@ struct AppCounters {
   std::uint32_t watchdog_kicks = 0;
 };
 
-class App final : public hal::TickHandler {
+class App final : public hal::TickHandler, private AdcReadHandler {
  public:
   /// Capacity of the queue between on_tick() and poll(), in sample sets (power of two).
   static constexpr std::uint32_t kSampleQueueDepth = 16;
@@ -118,7 +118,9 @@ class App final : public hal::TickHandler {
   /// kInvalidArgument for a bad rate; timer or watchdog errors as they come.
   Status start();
 
-  /// Timer interrupt: reads the nine channels and queues the sample set. Never blocks.
+  /// Timer interrupt: starts reading the nine channels; the sample set is queued when the read
+  /// ends (at once on a bus without DMA, in the DMA interrupt otherwise). Never blocks. A read
+  /// still running from the last tick is given up and counted as an SPI fault.
   void on_tick() override;
 
   /// Main loop: transmits queued samples, emits the status message, takes received bytes and
@@ -150,6 +152,8 @@ class App final : public hal::TickHandler {
     std::uint32_t counter;
   };
 
+  void on_adc_read(const AdcReadReport& report, const RawSample& sample) override;
+
   void send_sample(const Queued& q);
   void send_uart_sample(const Queued& q);
   void send_can_sample(const Queued& q);
@@ -179,6 +183,7 @@ class App final : public hal::TickHandler {
   std::atomic<std::uint32_t> overruns_{0};
   std::atomic<std::uint32_t> spi_faults_{0};
   std::atomic<std::uint32_t> railed_{0};
+  std::uint32_t reading_counter_ = 0;  ///< the tick whose sample set is being read
   /// Time of the last tick, low 32 bits of the microseconds (no 64-bit atomics on the M4; the
   /// differences taken from it are short).
   std::atomic<std::uint32_t> last_tick_us32_{0};

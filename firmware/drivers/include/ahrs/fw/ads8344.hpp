@@ -106,14 +106,29 @@ class Ads8344 {
   /// in every case (0 on failure) so callers never see stale values.
   Status read_burst(std::span<const std::uint8_t> channels, std::span<std::uint16_t> codes_out);
 
+  /// The burst's bus transfer alone (finish_burst() checks it and takes the codes).
+  Status run_burst(std::span<const std::uint8_t> channels);
+
+  /// The same burst, asynchronously: starts it and returns (the bytes live in this object);
+  /// `done.on_spi_done()` follows, then finish_burst() takes the codes. Errors as
+  /// SpiBus::start_transfer() and kInvalidArgument for bad channels (done is not called then).
+  Status start_burst(std::span<const std::uint8_t> channels, hal::SpiCompletion& done);
+  /// The codes of the burst that ended with `bus_status`; checks and results as read_burst().
+  Status finish_burst(Status bus_status, std::span<std::uint16_t> codes_out) const;
+
   /// One conversion with explicit input mode and power mode (bring-up and tests).
   Result<std::uint16_t> read_one(std::uint8_t channel, Ads8344Input input, Ads8344PowerMode mode);
 
   [[nodiscard]] std::uint8_t chip_select() const { return cs_; }
 
  private:
+  Status prepare(std::span<const std::uint8_t> channels);
+
   hal::SpiBus& bus_;
   std::uint8_t cs_;
+  std::size_t n_ = 0;  ///< conversions of the burst prepared last
+  std::array<std::byte, kMaxBurstBytes> tx_{};
+  std::array<std::byte, kMaxBurstBytes> rx_{};
 };
 
 /// Where each of the nine sample channels is wired: chip (chip select) and ADS8344 input.
@@ -146,8 +161,17 @@ struct AdcReadReport {
   std::uint16_t railed_channels = 0;  ///< bit i set: sample channel i read 0 or 65535
 };
 
+/// Told when an asynchronous sample-set read has ended (interrupt context with a DMA bus).
+class AdcReadHandler {
+ public:
+  virtual void on_adc_read(const AdcReadReport& report, const RawSample& sample) = 0;
+
+ protected:
+  ~AdcReadHandler() = default;
+};
+
 /// Both ADS8344 of the board on one bus: reads all nine channels in two bursts (19 + 10 bytes).
-class AdcPair {
+class AdcPair final : private hal::SpiCompletion {
  public:
   /// Bytes clocked per sample set with kBoardChannelMap (6 + 3 conversions).
   static constexpr std::size_t kBytesPerSampleSet = (3 * 6 + 1) + (3 * 3 + 1);
@@ -157,12 +181,37 @@ class AdcPair {
   /// Reads one sample set into `out` (channels of a failed chip read 0).
   AdcReadReport read(RawSample& out);
 
+  /// Starts reading one sample set: the two bursts run one after the other (on a DMA bus
+  /// without the CPU), then `handler.on_adc_read()` gets the report and the sample, exactly once
+  /// (before start_read() returns on a bus without DMA). kResourceExhausted while a read is still
+  /// running (nothing started, no call).
+  Status start_read(AdcReadHandler& handler);
+  /// True from start_read() until the handler has been called.
+  [[nodiscard]] bool busy() const { return busy_; }
+  /// Ends a read still running: the handler gets it as failed (kDeadlineExceeded).
+  void abort();
+
  private:
+  void on_spi_done(Status status) override;
+  void take_chip(std::size_t c, Status bus_status);  // codes of chip c into sample_, report_
+  void start_chips_from(std::size_t c);
+  [[nodiscard]] std::span<const std::uint8_t> inputs(std::size_t c) const {
+    return {slot_input_[c].data(), slots_[c]};
+  }
+
+  hal::SpiBus& bus_;
   std::array<Ads8344, 2> chips_;
   // Per chip: which sample channel each burst slot fills.
   std::array<std::array<std::uint8_t, kAds8344Channels>, 2> slot_channel_{};
   std::array<std::array<std::uint8_t, kAds8344Channels>, 2> slot_input_{};
   std::array<std::uint8_t, 2> slots_{};
+  // The read in progress (start_read() to the handler call).
+  AdcReadHandler* handler_ = nullptr;
+  AdcReadReport report_{};
+  RawSample sample_{};
+  std::size_t chip_ = 0;
+  volatile bool busy_ = false;
+  bool aborting_ = false;
 };
 
 }  // namespace ahrs::fw

@@ -116,13 +116,15 @@ class Can1 final : public hal::CanBus {
   /// Aborts mailboxes pending longer than kTxTimeoutMs; counts FIFO 0 overruns.
   void service();
   void load_mailboxes();  // caller masks the TX interrupt
-  [[nodiscard]] std::uint32_t now_ms() const;
+  /// Low 32 bits of the microseconds: its differences are exact for 71 minutes, and it needs no
+  /// 64-bit division.
+  [[nodiscard]] std::uint32_t now_us32() const;
 
   const hal::Clock* clock_ = nullptr;
   std::array<MailboxFrame, kQueueFrames> queue_{};
-  volatile std::uint32_t queue_head_ = 0;     ///< written by DoSend (TX interrupt masked)
-  volatile std::uint32_t queue_tail_ = 0;     ///< written by load_mailboxes
-  std::array<std::uint32_t, 3> loaded_ms_{};  ///< when each mailbox was requested
+  volatile std::uint32_t queue_head_ = 0;       ///< written by DoSend (TX interrupt masked)
+  volatile std::uint32_t queue_tail_ = 0;       ///< written by load_mailboxes
+  std::array<std::uint32_t, 3> loaded_us32_{};  ///< when each mailbox was requested
   volatile std::uint32_t bus_off_events_ = 0;
   volatile std::uint32_t tx_aborted_ = 0;
   std::uint32_t rx_overruns_ = 0;

@@ -255,6 +255,7 @@ enum class Cr1 : std::uint32_t {
   kDff = 1u << 11,
 };
 using Cr1Br = Field<3, 3>;  ///< baud rate: f_pclk / 2^(BR+1)
+enum class Cr2 : std::uint32_t { kRxdmaen = 1u << 0, kTxdmaen = 1u << 1 };
 enum class Sr : std::uint32_t {
   kRxne = 1u << 0,
   kTxe = 1u << 1,
@@ -265,7 +266,7 @@ enum class Sr : std::uint32_t {
 struct Regs {
   std::uintptr_t base;
   [[nodiscard]] constexpr Reg<Cr1> cr1() const { return Reg<Cr1>{base + 0x00}; }
-  [[nodiscard]] constexpr Reg<> cr2() const { return Reg<>{base + 0x04}; }
+  [[nodiscard]] constexpr Reg<Cr2> cr2() const { return Reg<Cr2>{base + 0x04}; }
   [[nodiscard]] constexpr Reg<Sr> sr() const { return Reg<Sr>{base + 0x08}; }
   [[nodiscard]] constexpr Reg<> dr() const { return Reg<>{base + 0x0C}; }
 };

@@ -39,11 +39,13 @@ class Iwdg final : public hal::Watchdog {
     std::uint32_t reload;
   };
   static constexpr Setting setting_for(std::uint32_t timeout_ms) {
+    // The longest timeout is 4096 * 256 / 17 kHz = 62 s; beyond 60 s nothing fits, and the
+    // 32-bit products below cannot overflow (no 64-bit division on the target).
+    if (timeout_ms > 60'000) return {6, 4096};
     for (std::uint32_t pr = 0; pr <= 6; ++pr) {
-      const std::uint64_t div = 4u << pr;
-      const std::uint64_t counts =
-          (std::uint64_t{timeout_ms} * kLsiMaxHz + div * 1000 - 1) / (div * 1000);
-      if (counts <= 4096) return {pr, counts == 0 ? 0u : static_cast<std::uint32_t>(counts - 1)};
+      const std::uint32_t div = 4u << pr;
+      const std::uint32_t counts = (timeout_ms * kLsiMaxHz + div * 1000 - 1) / (div * 1000);
+      if (counts <= 4096) return {pr, counts == 0 ? 0u : counts - 1};
     }
     return {6, 4096};
   }
