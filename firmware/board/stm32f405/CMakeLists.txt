@@ -21,20 +21,29 @@ set_source_files_properties(syscalls.cpp PROPERTIES COMPILE_OPTIONS "${AHRS_FW_S
 
 # One image of the board from these sources: the real one, or a test image with one extra define.
 function(ahrs_board_image name)
-  cmake_parse_arguments(IMG "NO_FLASH_TARGET" "" "DEFINES" ${ARGN})
+  cmake_parse_arguments(IMG "NO_FLASH_TARGET" "UART_FORM;RATE;BAUD" "DEFINES;SOURCES" ${ARGN})
+  foreach(setting UART_FORM RATE BAUD)
+    if(NOT DEFINED IMG_${setting})
+      set(_default ${AHRS_FW_${setting}})
+      if(setting STREQUAL "RATE")
+        set(_default ${AHRS_FW_SAMPLE_RATE_HZ})
+      endif()
+      set(IMG_${setting} ${_default})
+    endif()
+  endforeach()
   set(_no_flash "")
   if(IMG_NO_FLASH_TARGET)
     set(_no_flash NO_FLASH_TARGET)
   endif()
   firmware_executable(${name}
-    SOURCES main.cpp board.cpp ${AHRS_FW_BOARD_SOURCES}
+    SOURCES main.cpp board.cpp ${AHRS_FW_BOARD_SOURCES} ${IMG_SOURCES}
     LINKER_SCRIPT ${AHRS_FW_LINKER_SCRIPT}
     LIBS ahrs_fw_app ahrs_hal_stm32f4 ahrs_warnings
     ${_no_flash})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_compile_definitions(${name} PRIVATE AHRS_FW_BAUD=${AHRS_FW_BAUD}
-                             AHRS_FW_SAMPLE_RATE_HZ=${AHRS_FW_SAMPLE_RATE_HZ}
-                             AHRS_FW_UART_FORM=${AHRS_FW_UART_FORM} AHRS_FW_CAN=${AHRS_FW_CAN}
+  target_compile_definitions(${name} PRIVATE AHRS_FW_BAUD=${IMG_BAUD}
+                             AHRS_FW_SAMPLE_RATE_HZ=${IMG_RATE}
+                             AHRS_FW_UART_FORM=${IMG_UART_FORM} AHRS_FW_CAN=${AHRS_FW_CAN}
                              ${IMG_DEFINES})
 endfunction()
 
@@ -48,3 +57,15 @@ ahrs_board_image(ahrs-fw)
 ahrs_board_image(ahrs-fw-faulttest NO_FLASH_TARGET DEFINES AHRS_FW_TEST_FAULT_AFTER_MS=3000)
 ahrs_board_image(ahrs-fw-stacktest NO_FLASH_TARGET DEFINES AHRS_FW_TEST_STACK_OVERFLOW_AFTER_MS=2000)
 ahrs_board_image(ahrs-fw-clockfallback NO_FLASH_TARGET DEFINES AHRS_FW_TEST_CLOCK_FALLBACK=1)
+
+# The QEMU board variant (tests/firmware/stm32/qemu_adc.py): the ADC codes come from a host file
+# through semihosting behind the SPI interface; the app, the driver and the encoder are the real
+# ones. One image per UART form, both at the highest rate (1 kHz, 921600 baud), and the
+# calibration digest over all codes.
+set(_qemu_variant SOURCES qemu_variant.cpp semihosted_adc.cpp)
+ahrs_board_image(ahrs-fw-qemu-checked NO_FLASH_TARGET RATE 1000 BAUD 921600 ${_qemu_variant}
+                 DEFINES AHRS_FW_QEMU_ADC=1)
+ahrs_board_image(ahrs-fw-qemu-paper NO_FLASH_TARGET UART_FORM 1 RATE 1000 BAUD 921600
+                 ${_qemu_variant} DEFINES AHRS_FW_QEMU_ADC=1)
+ahrs_board_image(ahrs-fw-caldigest NO_FLASH_TARGET ${_qemu_variant}
+                 DEFINES AHRS_FW_TEST_CAL_DIGEST=1)

@@ -89,8 +89,17 @@ void Board::initialize() {
 
   clocks_ = hw::configure_clocks(settings_.clock);
   clock_.start(clocks_);
-  uart_ok_ = uart_.init(clocks_, settings_.baud, &clock_).ok();
+  // A baud rate the clock cannot divide within 2 % (921600 from plain 16 MHz HSI: 2.1 %) steps
+  // down, halving, rather than leaving the board silent; the banner says so.
+  for (baud_ = settings_.baud; baud_ >= 9600; baud_ /= 2) {
+    uart_ok_ = uart_.init(clocks_, baud_, &clock_).ok();
+    if (uart_ok_) break;
+  }
   report_reset_and_clock();
+  if (uart_ok_ && baud_ != settings_.baud) {
+    line_.str("uart=").num(baud_).str(" fallback=1 wanted=").num(settings_.baud);
+    send(fw::TextSeverity::kWarning);
+  }
   report_fault_record();
 
   spi_ok_ = spi_.init(clocks_).ok();
@@ -148,7 +157,7 @@ void Board::report_fault_record() {
 }
 
 fw::AppHal Board::app_hal() {
-  return fw::AppHal{.spi = spi_,
+  return fw::AppHal{.spi = adc_bus_ != nullptr ? *adc_bus_ : spi_,
                     .clock = clock_,
                     .timer = timer_,
                     .watchdog = watchdog_,
@@ -187,7 +196,7 @@ void Board::report_start(const fw::App& app, Status started) {
       .str(" can=")
       .str(can_text())
       .str(" uart=")
-      .num(settings_.baud)
+      .num(baud_)
       .str(uart_.tx_dma() ? " tx=dma" : " tx=irq");
   send(can_ok_ && clocks_.fallback() ? fw::TextSeverity::kWarning : fw::TextSeverity::kNotice);
   line_.str("cal=")

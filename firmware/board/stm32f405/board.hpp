@@ -65,6 +65,9 @@ class Board {
   /// sleeps until the next interrupt.
   void idle();
 
+  /// Test images: `bus` takes SPI1's place as the ADC bus of the app (QEMU board variant).
+  void use_adc_bus(hal::SpiBus& bus) { adc_bus_ = &bus; }
+
   [[nodiscard]] hw::SysTickClock& clock() { return clock_; }
   [[nodiscard]] hw::Usart2& uart() { return uart_; }
 
@@ -85,6 +88,8 @@ class Board {
   hw::FlashSector flash_;
   hw::Can1 can_;
   fw::TextLine line_;
+  hal::SpiBus* adc_bus_ = nullptr;  ///< replaces spi_ for the app when set
+  std::uint32_t baud_ = 0;  ///< the UART's rate (below the setting when the clock cannot make it)
   bool uart_ok_ = false;
   bool spi_ok_ = false;
   bool can_ok_ = false;

@@ -38,6 +38,7 @@ int main() {
   // Static storage, constructed here in order (not on the stack, not before main).
   static ahrs::board::Board board(kSettings);
   board.initialize();
+  ahrs::board::prepare_test_hooks(board);
   static ahrs::fw::App app(board.app_hal(), board.app_config());
   board.report_start(app, app.start());
   for (;;) {

@@ -8,6 +8,12 @@
 //   AHRS_FW_TEST_STACK_OVERFLOW_AFTER_MS=N
 //                                     first boot after power-up: a recursion without bound once
 //                                     N ms have passed (the main stack overflows)
+//   AHRS_FW_QEMU_ADC                  the QEMU board variant (qemu_variant.cpp): the ADC codes
+//                                     come from a host file through semihosting; at its end the
+//                                     image drains the UART and leaves QEMU
+//   AHRS_FW_TEST_CAL_DIGEST           the QEMU variant's calibration check: the digest of
+//                                     calibrate() over all codes for every record of a host file,
+//                                     printed through semihosting, then QEMU ends
 #pragma once
 
 #include <cstdint>
@@ -18,9 +24,11 @@
 
 namespace ahrs::board {
 
+/// The forced fall-back also gives the QEMU variant the tree QEMU really has: its core runs at
+/// 168 MHz, so SysTick time is real time and 921600 baud can be divided from PCLK1.
 constexpr hw::ClockConfig test_clock_config() {
   hw::ClockConfig c{};
-#ifdef AHRS_FW_TEST_CLOCK_FALLBACK
+#if defined(AHRS_FW_TEST_CLOCK_FALLBACK) || defined(AHRS_FW_QEMU_ADC)
   c.force_fault = hw::ClockFault::kHseNotReady;
 #endif
   return c;
@@ -41,7 +49,23 @@ inline volatile bool g_test_stop_recursion = false;  // never set: keeps the rec
 }
 #endif
 
+#if defined(AHRS_FW_QEMU_ADC) || defined(AHRS_FW_TEST_CAL_DIGEST)
+void prepare_qemu_variant(Board& board);  // qemu_variant.cpp
+void service_qemu_variant(Board& board);
+#endif
+
+/// After the board is up, before the app exists.
+inline void prepare_test_hooks([[maybe_unused]] Board& board) {
+#if defined(AHRS_FW_QEMU_ADC) || defined(AHRS_FW_TEST_CAL_DIGEST)
+  prepare_qemu_variant(board);
+#endif
+}
+
+/// Every main-loop pass.
 inline void run_test_hooks([[maybe_unused]] Board& board) {
+#if defined(AHRS_FW_QEMU_ADC)
+  service_qemu_variant(board);
+#endif
 #ifdef AHRS_FW_TEST_FAULT_AFTER_MS
   // The fault handler must record the fault and reset the chip; the next boot reports it and
   // runs normally.

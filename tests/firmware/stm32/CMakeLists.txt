@@ -71,3 +71,24 @@ add_test(NAME stm32_qemu_rx
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_rx.py
                  --qemu ${AHRS_QEMU_SYSTEM_ARM} --image ${AHRS_FIRMWARE_IMAGE} --seconds 4)
 set_tests_properties(stm32_qemu_rx PROPERTIES LABELS "qemu;firmware" TIMEOUT 60)
+
+# The QEMU board variant: the image's sample path with codes from a host file (semihosting),
+# its frames byte for byte against common's encoder on the host, in both forms; and the
+# calibration digest over all 65536 codes, the M4's against the host's.
+add_executable(qemu_vectors qemu_vectors.cpp)
+target_link_libraries(qemu_vectors PRIVATE ahrs_common ahrs_warnings)
+foreach(form checked paper)
+  add_test(NAME stm32_qemu_adc_${form}
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_adc.py frames
+                   --qemu ${AHRS_QEMU_SYSTEM_ARM} --image ${_fw_dir}/ahrs-fw-qemu-${form}.elf
+                   --form ${form} --vectors $<TARGET_FILE:qemu_vectors>
+                   --board-sim $<TARGET_FILE:ahrs-board-sim>
+                   --work ${CMAKE_CURRENT_BINARY_DIR}/qemu_adc_${form})
+  set_tests_properties(stm32_qemu_adc_${form} PROPERTIES LABELS "qemu;firmware" TIMEOUT 90)
+endforeach()
+add_test(NAME stm32_qemu_cal_digest
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_adc.py digest
+                 --qemu ${AHRS_QEMU_SYSTEM_ARM} --image ${_fw_dir}/ahrs-fw-caldigest.elf
+                 --vectors $<TARGET_FILE:qemu_vectors>
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/qemu_cal_digest)
+set_tests_properties(stm32_qemu_cal_digest PROPERTIES LABELS "qemu;firmware" TIMEOUT 120)
