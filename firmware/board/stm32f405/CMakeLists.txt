@@ -67,5 +67,9 @@ ahrs_board_image(ahrs-fw-qemu-checked NO_FLASH_TARGET RATE 1000 BAUD 921600 ${_q
                  DEFINES AHRS_FW_QEMU_ADC=1)
 ahrs_board_image(ahrs-fw-qemu-paper NO_FLASH_TARGET UART_FORM 1 RATE 1000 BAUD 921600
                  ${_qemu_variant} DEFINES AHRS_FW_QEMU_ADC=1)
+# ... and the variant that stores a calibration after 300 ms, its erase stalling 400 ms.
+ahrs_board_image(ahrs-fw-qemu-erase NO_FLASH_TARGET RATE 1000 BAUD 921600 ${_qemu_variant}
+                 DEFINES AHRS_FW_QEMU_ADC=1 AHRS_FW_TEST_ERASE_AT_MS=300
+                 AHRS_FW_TEST_ERASE_STALL_MS=400)
 ahrs_board_image(ahrs-fw-caldigest NO_FLASH_TARGET ${_qemu_variant}
                  DEFINES AHRS_FW_TEST_CAL_DIGEST=1)

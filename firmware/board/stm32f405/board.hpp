@@ -69,6 +69,7 @@ class Board {
   void use_adc_bus(hal::SpiBus& bus) { adc_bus_ = &bus; }
 
   [[nodiscard]] hw::SysTickClock& clock() { return clock_; }
+  [[nodiscard]] hw::FlashSector& flash() { return flash_; }
   [[nodiscard]] hw::Usart2& uart() { return uart_; }
 
  private:

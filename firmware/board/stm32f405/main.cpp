@@ -43,7 +43,7 @@ int main() {
   board.report_start(app, app.start());
   for (;;) {
     (void)app.poll();
-    ahrs::board::run_test_hooks(board);
+    ahrs::board::run_test_hooks(board, app);
     board.idle();
   }
 }

@@ -11,6 +11,10 @@
 //   AHRS_FW_QEMU_ADC                  the QEMU board variant (qemu_variant.cpp): the ADC codes
 //                                     come from a host file through semihosting; at its end the
 //                                     image drains the UART and leaves QEMU
+//   AHRS_FW_TEST_ERASE_AT_MS=N        with AHRS_FW_QEMU_ADC: once N ms have passed, a
+//                                     calibration store, whose erase waits at least
+//                                     AHRS_FW_TEST_ERASE_STALL_MS with interrupts masked (QEMU's
+//                                     flash controller is absent: its erases take no time)
 //   AHRS_FW_TEST_CAL_DIGEST           the QEMU variant's calibration check: the digest of
 //                                     calibrate() over all codes for every record of a host file,
 //                                     printed through semihosting, then QEMU ends
@@ -18,6 +22,8 @@
 
 #include <cstdint>
 
+#include "ahrs/common/calibration.hpp"
+#include "ahrs/fw/app.hpp"
 #include "ahrs/hal/stm32f4/clock_tree.hpp"
 #include "board.hpp"
 #include "fault_record.hpp"
@@ -62,9 +68,20 @@ inline void prepare_test_hooks([[maybe_unused]] Board& board) {
 }
 
 /// Every main-loop pass.
-inline void run_test_hooks([[maybe_unused]] Board& board) {
+inline void run_test_hooks([[maybe_unused]] Board& board, [[maybe_unused]] fw::App& app) {
 #if defined(AHRS_FW_QEMU_ADC)
   service_qemu_variant(board);
+#endif
+#ifdef AHRS_FW_TEST_ERASE_AT_MS
+  // The explicit command of the board-control issue, stood in for by the clock.
+  static bool stored = false;
+  if (!stored && board.clock().millis() >= AHRS_FW_TEST_ERASE_AT_MS) {
+    stored = true;
+    board.flash().set_test_min_erase_ms(AHRS_FW_TEST_ERASE_STALL_MS);
+    cal::Calibration c;
+    c.gyro_null_valid = true;
+    (void)app.store_calibration(c);  // fails to verify in QEMU; the stall is what matters
+  }
 #endif
 #ifdef AHRS_FW_TEST_FAULT_AFTER_MS
   // The fault handler must record the fault and reset the chip; the next boot reports it and

@@ -1,6 +1,7 @@
 #include "ahrs/hal/stm32f4/flash_sector.hpp"
 
 #include "ahrs/hal/stm32f4/regs.hpp"
+#include "ahrs/hal/stm32f4/timers.hpp"
 
 // Symbols of the linker script (stm32f405.ld).
 extern "C" const char ahrs_calib_sector_start[];
@@ -30,22 +31,39 @@ void flush_data_cache() {
   flash::kAcr.write(acr & ~kDcrst);
 }
 
-/// Starts the erase and waits for BSY to drop, executing from SRAM. Returns true when done.
-[[gnu::section(".ramfunc"), gnu::noinline, gnu::long_call]] bool ram_erase_wait(
-    std::uint32_t cr_value, std::uint32_t max_polls) {
+struct EraseWait {
+  bool done;
+  std::uint32_t wraps;  ///< SysTick wraps (milliseconds) seen while waiting
+};
+
+/// Starts the erase and waits for BSY to drop, executing from SRAM (every flash read, code too,
+/// stalls meanwhile). Interrupts are masked, so SysTick cannot count: the loop counts its wraps
+/// (CTRL.COUNTFLAG, cleared by the read) for the clock to catch up afterwards. Gives up after
+/// `bound_ms` wraps, or `max_polls` polls should SysTick not run. `min_ms`: fault injection,
+/// wait at least that long (test images; 0 otherwise).
+[[gnu::section(".ramfunc"), gnu::noinline, gnu::long_call]] EraseWait ram_erase_wait(
+    std::uint32_t cr_value, std::uint32_t bound_ms, std::uint32_t max_polls, std::uint32_t min_ms) {
   volatile std::uint32_t* const cr =
       reinterpret_cast<volatile std::uint32_t*>(flash::kCr.address());
   volatile std::uint32_t* const sr =
       reinterpret_cast<volatile std::uint32_t*>(flash::kSr.address());
   volatile std::uint32_t* const iwdg_kr =
       reinterpret_cast<volatile std::uint32_t*>(iwdg::kKr.address());
-  *cr = cr_value;
+  volatile std::uint32_t* const systick_ctrl =
+      reinterpret_cast<volatile std::uint32_t*>(systick::kCtrl.address());
+  *cr = cr_value;               // (begin_masked_time() has cleared COUNTFLAG)
   *cr = cr_value | (1u << 16);  // STRT
-  for (std::uint32_t i = 0; i < max_polls; ++i) {
-    if ((*sr & (1u << 16)) == 0) return true;  // BSY clear
+  EraseWait w{false, 0};
+  for (std::uint32_t i = 0; i < max_polls && w.wraps <= bound_ms; ++i) {
+    w.wraps += (*systick_ctrl >> 16) & 1u;  // COUNTFLAG
+    if ((*sr & (1u << 16)) == 0 && w.wraps >= min_ms) {
+      w.done = true;  // BSY clear
+      return w;
+    }
     if ((i & 0xFFFu) == 0) *iwdg_kr = 0xAAAA;  // reload; ignored while the IWDG is not running
   }
-  return (*sr & (1u << 16)) == 0;
+  w.done = (*sr & (1u << 16)) == 0;
+  return w;
 }
 
 }  // namespace
@@ -72,12 +90,15 @@ Status FlashSector::DoErase() {
   // x32 parallelism needs VDD 2.7..3.6 V (the board's 3.3 V).
   const std::uint32_t cr =
       mask(flash::Cr::kSer) | flash::CrSnb::value(info_.number) | flash::CrPsize::value(2);
-  // ~5 cycles per poll in SRAM.
-  const std::uint32_t polls = (current_clocks().hclk_hz / 5'000) * kEraseBoundMs;
+  // At least ~4 cycles per poll in SRAM: the poll bound only matters without SysTick.
+  const std::uint32_t polls = (current_clocks().hclk_hz / 4'000) * kEraseBoundMs;
   bool done = false;
   {
     CriticalSection cs;
-    done = ram_erase_wait(cr, polls);
+    const MaskedTime masked = begin_masked_time();
+    const EraseWait w = ram_erase_wait(cr, kEraseBoundMs, polls, test_min_erase_ms_);
+    end_masked_time(masked, w.wraps);  // the clock gets the milliseconds it missed
+    done = w.done;
   }
   const std::uint32_t errors = flash::kSr.read() & flash::kSrErrors;
   flash::kCr.clear(flash::Cr::kSer);

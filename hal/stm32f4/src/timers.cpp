@@ -57,6 +57,20 @@ std::uint64_t SysTickClock::DoNowUs() const {
   return ms * 1000 + elapsed / (cycles_per_us_ == 0 ? 1 : cycles_per_us_);
 }
 
+MaskedTime begin_masked_time() {
+  constexpr std::uint32_t kPendStSet = 1u << 26;
+  const Reg<> icsr{0xE000'ED04};
+  (void)systick::kCtrl.read();  // clear COUNTFLAG: only wraps from here on count
+  return MaskedTime{.tick_pending = (icsr.read() & kPendStSet) != 0};
+}
+
+void end_masked_time(MaskedTime started, std::uint32_t wraps_seen) {
+  if (g_systick == nullptr || wraps_seen == 0) return;
+  // The pending interrupt will count one wrap, unless it was pending for an earlier one.
+  const std::uint32_t missed = started.tick_pending ? wraps_seen : wraps_seen - 1;
+  g_systick->ms_ = g_systick->ms_ + missed;
+}
+
 // ---------------------------------------------------------------------------------------------
 bool Tim2SampleTimer::tim2_counts() {
   rcc::kApb1enr.set(rcc::Apb1enr::kTim2);

@@ -86,6 +86,12 @@ foreach(form checked paper)
                    --work ${CMAKE_CURRENT_BINARY_DIR}/qemu_adc_${form})
   set_tests_properties(stm32_qemu_adc_${form} PROPERTIES LABELS "qemu;firmware" TIMEOUT 90)
 endforeach()
+add_test(NAME stm32_qemu_flash_erase_gap
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_adc.py erase
+                 --qemu ${AHRS_QEMU_SYSTEM_ARM} --image ${_fw_dir}/ahrs-fw-qemu-erase.elf
+                 --vectors $<TARGET_FILE:qemu_vectors> --board-sim $<TARGET_FILE:ahrs-board-sim>
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/qemu_flash_erase)
+set_tests_properties(stm32_qemu_flash_erase_gap PROPERTIES LABELS "qemu;firmware" TIMEOUT 90)
 add_test(NAME stm32_qemu_cal_digest
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_adc.py digest
                  --qemu ${AHRS_QEMU_SYSTEM_ARM} --image ${_fw_dir}/ahrs-fw-caldigest.elf

@@ -8,6 +8,12 @@ codes read from a host file through semihosting behind the SPI interface (semiho
       edge codes goes to the image; every $GPADC frame it sends must equal, byte for byte and in
       order, what common's encoder on the host makes of the same codes (qemu_vectors frames).
       No frame may be missing, dropped or torn.
+  qemu_adc.py erase --qemu Q --image ahrs-fw-qemu-erase.elf --board-sim ahrs-board-sim --work DIR
+      The image stores a calibration after 300 ms; its flash erase stalls the chip with every
+      interrupt masked for 400 ms (fault injection: QEMU's erases take no time). Every set must
+      still arrive, in order; the counter must jump once, by the ticks of the stall (the time base
+      survived it: with SysTick's milliseconds lost the jump would be ~0 and the board's time
+      400 ms behind); the first status after it says sample_gap = 1, a later one 0.
   qemu_adc.py digest --qemu Q --image ahrs-fw-caldigest.elf --vectors qemu_vectors --work DIR
       The image runs the fixed-point calibration over all 65536 codes for every record of a host
       file and prints a CRC-32 per record through semihosting; each must equal the host's.
@@ -120,6 +126,47 @@ def frames(a):
           f"({len(expected)} bytes); {len(status)} status sentences, no drop; QEMU {wall:.1f} s")
 
 
+CHECKED_RE = re.compile(r"^\$GPADC,((?:0x[0-9A-F]{4},){9})(0x[0-9A-F]{4}),N\*[0-9A-F]{2}\r\n$")
+
+
+def erase(a):
+    os.makedirs(a.work, exist_ok=True)
+    recorded = recorded_sets(a.board_sim, a.work)
+    sets = recorded + recorded[:700]  # 2.2 s of sets: statuses at 1 s and 2 s
+    with open(os.path.join(a.work, CODES_FILE), "wb") as f:
+        for s in sets:
+            f.write(struct.pack("<9H", *s))
+    uart, semihost, wall = run_qemu(a, 40, icount=True)
+    sentences = ["$" + s for s in uart.split("$")[1:]]
+    frames_ = []
+    for s in sentences:
+        if s.startswith("$GPADC"):
+            m = CHECKED_RE.match(s)
+            if not m or not checksum_ok(s.rstrip("\r\n")):
+                fail(f"bad frame {s!r}")
+            frames_.append(([int(v, 16) for v in m.group(1).rstrip(",").split(",")],
+                            int(m.group(2), 16)))
+    if [c for c, _ in frames_] != sets:
+        fail(f"{len(frames_)} frames; not every set arrived in order ({len(sets)} sets)")
+    steps = [(i, b[1] - a_[1]) for i, (a_, b) in enumerate(zip(frames_, frames_[1:]), 1)
+             if b[1] - a_[1] != 1]
+    if len(steps) != 1:
+        fail(f"counter steps other than 1: {steps[:10]} (want exactly one jump)")
+    at, step = steps[0]
+    skipped = step - 1
+    if not 395 <= skipped <= 405:
+        fail(f"the counter jumps by {step} at frame {at}: {skipped} ticks skipped for a 400 ms "
+             f"stall at 1 kHz (the time base did not come through the erase)")
+    status = [status_fields(s.rstrip("\r\n"), uart) for s in sentences if s.startswith("$GPSTS")]
+    if len(status) < 2 or status[0]["sample_gap"] != 1 or status[-1]["sample_gap"] != 0:
+        fail(f"sample_gap in the statuses {[s['sample_gap'] for s in status]}: want 1 first "
+             f"(the erase was before 1 s), then 0")
+    print(f"PASS: the erase skipped {skipped} ticks (counter {frames_[at - 1][1]} -> "
+          f"{frames_[at][1]}), all {len(sets)} sets arrived in order, sample_gap "
+          f"{[s['sample_gap'] for s in status]} in the statuses at uptime "
+          f"{[s['uptime'] for s in status]} s; QEMU {wall:.1f} s")
+
+
 def digest(a):
     os.makedirs(a.work, exist_ok=True)
     expected = subprocess.run([a.vectors, "records", RECORDS_FILE], cwd=a.work,
@@ -135,7 +182,7 @@ def digest(a):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("mode", choices=("frames", "digest"))
+    ap.add_argument("mode", choices=("frames", "erase", "digest"))
     ap.add_argument("--qemu", required=True)
     ap.add_argument("--image", required=True)
     ap.add_argument("--vectors", required=True)
@@ -145,7 +192,7 @@ def main():
     a = ap.parse_args()
     if not os.path.isfile(a.image):
         fail(f"firmware image not found: {a.image} (build the fw-release preset first)")
-    (frames if a.mode == "frames" else digest)(a)
+    {"frames": frames, "erase": erase, "digest": digest}[a.mode](a)
 
 
 if __name__ == "__main__":

@@ -7,8 +7,11 @@
 //
 // Erase stalls every flash read, so instruction fetches too: the erase wait loop runs from SRAM
 // (section .ramfunc) with interrupts masked, for at most kEraseBoundMs (a 16 KiB sector takes
-// typ. 0.25-0.5 s, max 0.8 s at x32 parallelism, DS8626 table 40). The loop reloads the
-// independent watchdog, whose timeout (500 ms) is shorter than the worst-case erase.
+// typ. 250 ms, max 500 ms at x32 parallelism; 400 / 800 ms at x8, DS8626 "Flash memory
+// programming"). The loop reloads the independent watchdog, whose timeout (500 ms) is shorter
+// than the worst-case erase, and counts the SysTick wraps that the masked SysTick interrupt cannot
+// count, so that the monotonic clock (SysTickClock) comes out of the erase right: the time base
+// survives it. The sample timer's ticks in that time are the app's business (App stops it).
 #pragma once
 
 #include <cstddef>
@@ -36,6 +39,10 @@ class FlashSector final : public hal::FlashPage {
   /// The sector the linker script reserves for the calibration record.
   static FlashSectorInfo calibration_sector();
 
+  /// Fault injection for test images only: every erase waits at least `ms` (QEMU has no flash
+  /// controller, so its erases end at once).
+  void set_test_min_erase_ms(std::uint32_t ms) { test_min_erase_ms_ = ms; }
+
  private:
   [[nodiscard]] std::size_t DoSizeBytes() const override { return info_.size_bytes; }
   Status DoRead(std::size_t offset, std::span<std::byte> out) const override;
@@ -43,6 +50,7 @@ class FlashSector final : public hal::FlashPage {
   Status DoProgram(std::size_t offset, std::span<const std::byte> data) override;
 
   FlashSectorInfo info_;
+  std::uint32_t test_min_erase_ms_ = 0;
 };
 
 }  // namespace ahrs::hal::stm32f4

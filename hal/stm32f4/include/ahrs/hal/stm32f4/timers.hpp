@@ -23,6 +23,17 @@
 
 namespace ahrs::hal::stm32f4 {
 
+/// For code that must mask interrupts for longer than a millisecond (the flash erase): take
+/// begin_masked_time() after masking, count the SysTick wraps while waiting (SysTick CTRL
+/// COUNTFLAG: set at each wrap, cleared by reading CTRL), and hand them to end_masked_time()
+/// before unmasking. The clock then gets the milliseconds its interrupt could not count: while
+/// masked, any number of wraps leave one pending interrupt, which counts one of them.
+struct MaskedTime {
+  bool tick_pending = false;  ///< a wrap before the mask was already pending (counted by it)
+};
+MaskedTime begin_masked_time();
+void end_masked_time(MaskedTime started, std::uint32_t wraps_seen);
+
 inline constexpr unsigned kSysTickPriority = 0;
 inline constexpr unsigned kTim2Priority = 1;
 inline constexpr unsigned kUsart2Priority = 2;
@@ -46,6 +57,7 @@ class SysTickClock final : public hal::Clock {
 
  private:
   friend class Tim2SampleTimer;
+  friend void end_masked_time(MaskedTime started, std::uint32_t wraps_seen);
   [[nodiscard]] std::uint64_t DoNowUs() const override;
   /// Read live: the clock security system may switch to the HSI after start().
   [[nodiscard]] hal::ClockSource DoSource() const override { return current_clocks().hal_source(); }
