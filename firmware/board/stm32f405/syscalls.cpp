@@ -22,6 +22,24 @@ void* _sbrk(std::ptrdiff_t increment) { return ahrs_heap_is_forbidden(increment)
 // handler (and with it the demangler and malloc).
 void __cxa_pure_virtual() { ahrs::board::system_reset(); }
 
+// memcpy and memset as plain byte loops: newlib-nano's are 308 and 162 bytes of flash; the image
+// copies a few dozen bytes per sample (sample sets, frames), where the loop costs about a
+// microsecond at 168 MHz. Compiled without LTO (see CMakeLists.txt) and without the loop-to-call
+// transformation, so that neither can turn them back into calls to themselves.
+[[gnu::optimize("no-tree-loop-distribute-patterns")]] void* memcpy(void* dst, const void* src,
+                                                                   std::size_t n) {
+  auto* d = static_cast<unsigned char*>(dst);
+  const auto* s = static_cast<const unsigned char*>(src);
+  while (n-- != 0) *d++ = *s++;
+  return dst;
+}
+[[gnu::optimize("no-tree-loop-distribute-patterns")]] void* memset(void* dst, int value,
+                                                                   std::size_t n) {
+  auto* d = static_cast<unsigned char*>(dst);
+  while (n-- != 0) *d++ = static_cast<unsigned char>(value);
+  return dst;
+}
+
 // Static destructors are never run (main does not return), so registering them is a no-op. The
 // newlib atexit would otherwise be linked for every global with a destructor.
 int atexit(void (*)()) { return 0; }
