@@ -1,4 +1,4 @@
-ahrs_add_part(drivers)   # ADC driver against the emulator and a scripted SPI fake
-ahrs_add_part(app)       # the sampling app with fakes
-ahrs_add_part(board)     # ahrs-board-sim
-ahrs_add_part(stm32)     # the cross-built image: link checks, QEMU boot
+add_subdirectory(drivers)          # ADC driver against the emulator and a scripted SPI fake
+add_subdirectory(app)              # the sampling app with fakes
+add_subdirectory(board/linux)      # ahrs-board-sim and its simulator (sim/)
+add_subdirectory(board/stm32f405)  # the cross-built image: link checks, QEMU boot

@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <array>
 
-#include "ahrs/common/can_layout.hpp"
-#include "ahrs/common/gpadc.hpp"
+#include "ahrs/can_layout.hpp"
+#include "ahrs/gpadc.hpp"
 
 namespace ahrs::fw {
 namespace {
@@ -44,7 +44,7 @@ Status App::start() {
   }
   if (config_.can_enabled) {
     if (hal_.can == nullptr) return StatusCode::kInvalidArgument;
-    if (!proto::CanLayout{config_.can_base_id}.validate().ok()) return StatusCode::kInvalidArgument;
+    if (!ahrs::CanLayout{config_.can_base_id}.validate().ok()) return StatusCode::kInvalidArgument;
   }
   if (config_.status_period_ms == 0 || config_.watchdog_kick_ms == 0) {
     return StatusCode::kInvalidArgument;
@@ -155,7 +155,7 @@ void App::service_receive() {
     }
   }
   if (hal_.can != nullptr && config_.can_enabled) {
-    const std::uint32_t command_id = proto::CanLayout{config_.can_base_id}.command_request_id();
+    const std::uint32_t command_id = ahrs::CanLayout{config_.can_base_id}.command_request_id();
     for (int i = 0; i < 4; ++i) {  // FIFO 0 holds 3; drain it every poll
       const Result<hal::CanFrame> f = hal_.can->receive(0);
       if (!f.ok()) break;
@@ -175,11 +175,11 @@ void App::send_sample(const Queued& q) {
 
 void App::send_uart_sample(const Queued& q) {
   if (hal_.uart == nullptr || config_.uart_form == UartForm::kOff) return;
-  char buf[proto::kMaxFrameLength];
-  const proto::FrameForm form =
-      config_.uart_form == UartForm::kPaper ? proto::FrameForm::kPaper : proto::FrameForm::kChecked;
+  char buf[ahrs::kMaxFrameLength];
+  const ahrs::FrameForm form =
+      config_.uart_form == UartForm::kPaper ? ahrs::FrameForm::kPaper : ahrs::FrameForm::kChecked;
   const std::size_t n =
-      proto::encode_frame(q.sample, form, static_cast<std::uint16_t>(q.counter & 0xFFFFU), buf);
+      ahrs::encode_frame(q.sample, form, static_cast<std::uint16_t>(q.counter & 0xFFFFU), buf);
   if (n == 0) return;
   if (hal_.uart->write_space() < n) {
     ++tx_.uart_frames_dropped;
@@ -204,14 +204,14 @@ bool App::can_sending() const {
 
 void App::send_can_sample(const Queued& q) {
   if (!can_sending()) return;
-  const proto::CanLayout layout{config_.can_base_id};
+  const ahrs::CanLayout layout{config_.can_base_id};
   const auto frames =
-      proto::pack_sample(layout, q.sample, static_cast<std::uint16_t>(q.counter & 0xFFFFU));
+      ahrs::pack_sample(layout, q.sample, static_cast<std::uint16_t>(q.counter & 0xFFFFU));
   if (hal_.can->tx_space() < frames.size()) {
     ++tx_.can_sets_dropped;
     return;
   }
-  for (const proto::CanFrame& f : frames) {
+  for (const ahrs::CanFrame& f : frames) {
     if (!hal_.can->send(hal::to_hal(f)).ok()) {
       ++tx_.can_sets_dropped;  // the receiver drops the incomplete set by its counter
       return;
@@ -220,29 +220,29 @@ void App::send_can_sample(const Queued& q) {
   }
 }
 
-proto::CanState App::can_state() const {
-  if (hal_.can == nullptr || !config_.can_enabled) return proto::CanState::kOff;
+ahrs::CanState App::can_state() const {
+  if (hal_.can == nullptr || !config_.can_enabled) return ahrs::CanState::kOff;
   switch (hal_.can->state()) {
     case hal::CanBusState::kErrorActive:
-      return proto::CanState::kErrorActive;
+      return ahrs::CanState::kErrorActive;
     case hal::CanBusState::kErrorPassive:
-      return proto::CanState::kErrorPassive;
+      return ahrs::CanState::kErrorPassive;
     case hal::CanBusState::kBusOff:
-      return proto::CanState::kBusOff;
+      return ahrs::CanState::kBusOff;
     case hal::CanBusState::kListenOnly:
-      return proto::CanState::kListenOnly;
+      return ahrs::CanState::kListenOnly;
   }
-  return proto::CanState::kOff;
+  return ahrs::CanState::kOff;
 }
 
-proto::BoardStatus App::board_status() const {
+ahrs::BoardStatus App::board_status() const {
   const AppCounters c = counters();
-  proto::BoardStatus s;
+  ahrs::BoardStatus s;
   s.uptime_s = whole_seconds(hal_.clock.now_us() - start_us_);
   s.samples = c.samples;
   s.uart_frames_dropped = c.uart_frames_dropped;
   s.spi_faults = c.spi_faults;
-  s.firmware_version = proto::make_firmware_version(kFirmwareVersionMajor, kFirmwareVersionMinor);
+  s.firmware_version = ahrs::make_firmware_version(kFirmwareVersionMajor, kFirmwareVersionMinor);
   s.watchdog_resets = config_.watchdog_resets;
   s.sample_rate_hz = static_cast<std::uint16_t>(config_.sample_rate_hz);
   s.calibration_state = cal_.state();
@@ -284,8 +284,8 @@ void App::send_pending_status() {
 }
 
 bool App::send_uart_status() {
-  char buf[proto::kMaxStatusLength];
-  const std::size_t n = proto::encode_status(status_, buf);
+  char buf[ahrs::kMaxStatusLength];
+  const std::size_t n = ahrs::encode_status(status_, buf);
   if (n == 0 || hal_.uart->write_space() < n) return false;  // retried on the next poll
   const Result<std::size_t> w = hal_.uart->write(as_bytes(buf, n));
   if (w.ok() && *w == n) {
@@ -298,9 +298,9 @@ bool App::send_uart_status() {
 }
 
 bool App::send_can_status() {
-  const auto frames = proto::pack_status(proto::CanLayout{config_.can_base_id}, status_);
+  const auto frames = ahrs::pack_status(ahrs::CanLayout{config_.can_base_id}, status_);
   if (hal_.can->tx_space() < frames.size()) return false;  // retried on the next poll
-  for (const proto::CanFrame& f : frames) {
+  for (const ahrs::CanFrame& f : frames) {
     if (!hal_.can->send(hal::to_hal(f)).ok()) {
       ++tx_.status_dropped;  // refused part-way: the host sees an incomplete status
       return true;
@@ -311,7 +311,7 @@ bool App::send_can_status() {
   return true;
 }
 
-Status App::store_calibration(const cal::Calibration& calibration) {
+Status App::store_calibration(const ahrs::Calibration& calibration) {
   // The erase stalls the chip (every interrupt waits): stop the ticks rather than lose them
   // unseen, then skip the ones that did not happen.
   const bool sampling = started_;

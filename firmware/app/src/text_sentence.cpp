@@ -1,7 +1,7 @@
 // NMEA text sentences (grammar in text_sentence.hpp).
 #include "ahrs/fw/text_sentence.hpp"
 
-#include "ahrs/common/checksum.hpp"
+#include "ahrs/checksum.hpp"
 
 namespace ahrs::fw {
 namespace {

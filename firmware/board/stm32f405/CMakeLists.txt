@@ -49,7 +49,7 @@ endfunction()
 
 ahrs_board_image(ahrs-fw)
 
-# Test images for the QEMU tests (tests/firmware/stm32, test_hooks.hpp): the same sources with one
+# Test images for the QEMU tests (tests/firmware/board/stm32f405, test_hooks.hpp): the same sources with one
 # define each, never to be flashed to a board (no flash target).
 #   ahrs-fw-faulttest      on its first boot, an undefined instruction after 3 s of uptime
 #   ahrs-fw-stacktest      on its first boot, a recursion without bound after 2 s
@@ -58,7 +58,7 @@ ahrs_board_image(ahrs-fw-faulttest NO_FLASH_TARGET DEFINES AHRS_FW_TEST_FAULT_AF
 ahrs_board_image(ahrs-fw-stacktest NO_FLASH_TARGET DEFINES AHRS_FW_TEST_STACK_OVERFLOW_AFTER_MS=2000)
 ahrs_board_image(ahrs-fw-clockfallback NO_FLASH_TARGET DEFINES AHRS_FW_TEST_CLOCK_FALLBACK=1)
 
-# The QEMU board variant (tests/firmware/stm32/qemu_adc.py): the ADC codes come from a host file
+# The QEMU board variant (tests/firmware/board/stm32f405/qemu_adc.py): the ADC codes come from a host file
 # through semihosting behind the SPI interface; the app, the driver and the encoder are the real
 # ones. One image per UART form, both at the highest rate (1 kHz, 921600 baud), and the
 # calibration digest over all codes.

@@ -4,7 +4,7 @@
 #include <array>
 #include <span>
 
-#include "ahrs/common/can_layout.hpp"
+#include "ahrs/can_layout.hpp"
 #include "fault_record.hpp"
 
 namespace ahrs::board {
@@ -108,7 +108,7 @@ void Board::initialize() {
   const hw::CanConfig can{.bitrate = 1'000'000,
                           .listen_only = clocks_.fallback(),
                           .accept_id = static_cast<std::uint16_t>(
-                              proto::CanLayout{fw::AppConfig{}.can_base_id}.command_request_id())};
+                              ahrs::CanLayout{fw::AppConfig{}.can_base_id}.command_request_id())};
   can_ok_ = settings_.can && can_.init(clocks_, can, &clock_).ok();
 }
 
@@ -199,10 +199,7 @@ void Board::report_start(const fw::App& app, Status started) {
       .num(baud_)
       .str(uart_.tx_dma() ? " tx=dma" : " tx=irq");
   send(can_ok_ && clocks_.fallback() ? fw::TextSeverity::kWarning : fw::TextSeverity::kNotice);
-  line_.str("cal=")
-      .str(proto::to_string(app.calibration_state()))
-      .str(" start=")
-      .str(started.str());
+  line_.str("cal=").str(ahrs::to_string(app.calibration_state())).str(" start=").str(started.str());
   send(started.ok() ? fw::TextSeverity::kNotice : fw::TextSeverity::kError);
   tick_fallback_reported_ = systick;
   if (!started.ok()) {

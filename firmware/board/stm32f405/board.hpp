@@ -21,7 +21,6 @@
 
 #include <cstdint>
 
-#include "ahrs/common/status.hpp"
 #include "ahrs/fw/app.hpp"
 #include "ahrs/fw/text_sentence.hpp"
 #include "ahrs/hal/stm32f4/can.hpp"
@@ -31,6 +30,7 @@
 #include "ahrs/hal/stm32f4/timers.hpp"
 #include "ahrs/hal/stm32f4/usart.hpp"
 #include "ahrs/hal/stm32f4/watchdog.hpp"
+#include "ahrs/status.hpp"
 
 namespace ahrs::board {
 

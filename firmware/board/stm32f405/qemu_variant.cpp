@@ -4,8 +4,8 @@
 #include <array>
 #include <cstddef>
 
-#include "ahrs/common/calibration_digest.hpp"
-#include "ahrs/common/calibration_record.hpp"
+#include "ahrs/calibration_digest.hpp"
+#include "ahrs/calibration_record.hpp"
 #include "ahrs/fw/text_sentence.hpp"
 #include "board.hpp"
 #include "semihosted_adc.hpp"
@@ -38,15 +38,15 @@ void print(const fw::TextLine& line) {
     print(line.str("cal-digest error: cannot open ").str(kRecordsFile));
     semihosting::exit(1);
   }
-  std::array<std::byte, cal::kRecordSize> record{};
+  std::array<std::byte, ahrs::kRecordSize> record{};
   for (std::uint32_t i = 0; semihosting::read(fd, record) == 0; ++i) {
-    const Result<cal::Calibration> c = cal::deserialize(record);
+    const Result<ahrs::Calibration> c = ahrs::deserialize(record);
     line.clear();
     if (!c.ok()) {
       print(line.str("cal-digest error: record ").num(i).str(" ").str(c.status().str()));
       semihosting::exit(1);
     }
-    print(line.str("cal-digest ").num(i).str(" ").hex(cal::all_codes_digest(*c)));
+    print(line.str("cal-digest ").num(i).str(" ").hex(ahrs::all_codes_digest(*c)));
   }
   semihosting::exit(0);
 }

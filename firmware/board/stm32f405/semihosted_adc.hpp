@@ -19,8 +19,8 @@
 #include <cstdint>
 #include <span>
 
-#include "ahrs/common/sample.hpp"
 #include "ahrs/hal/spi.hpp"
+#include "ahrs/sample.hpp"
 
 namespace ahrs::board {
 

@@ -1,6 +1,6 @@
-// Fault injection for the QEMU test images (tests/firmware/stm32): each image is built from the
-// same sources with one of these defines; the real image (ahrs-fw) has none, and these hooks
-// compile to nothing. Never flash a test image to a board (they have no flash target).
+// Fault injection for the QEMU test images (tests/firmware/board/stm32f405): each image is built
+// from the same sources with one of these defines; the real image (ahrs-fw) has none, and these
+// hooks compile to nothing. Never flash a test image to a board (they have no flash target).
 //
 //   AHRS_FW_TEST_FAULT_AFTER_MS=N     first boot after power-up: `udf` once N ms have passed
 //   AHRS_FW_TEST_CLOCK_FALLBACK       the crystal path fails (ClockConfig::force_fault), so the
@@ -22,7 +22,7 @@
 
 #include <cstdint>
 
-#include "ahrs/common/calibration.hpp"
+#include "ahrs/calibration.hpp"
 #include "ahrs/fw/app.hpp"
 #include "ahrs/hal/stm32f4/clock_tree.hpp"
 #include "board.hpp"
@@ -78,7 +78,7 @@ inline void run_test_hooks([[maybe_unused]] Board& board, [[maybe_unused]] fw::A
   if (!stored && board.clock().millis() >= AHRS_FW_TEST_ERASE_AT_MS) {
     stored = true;
     board.flash().set_test_min_erase_ms(AHRS_FW_TEST_ERASE_STALL_MS);
-    cal::Calibration c;
+    ahrs::Calibration c;
     c.gyro_null_valid = true;
     (void)app.store_calibration(c);  // fails to verify in QEMU; the stall is what matters
   }

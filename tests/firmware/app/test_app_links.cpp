@@ -3,8 +3,8 @@
 // gap a flash erase leaves (counter jump + sample_gap).
 #include <gtest/gtest.h>
 
-#include "ahrs/common/calibration.hpp"
-#include "ahrs/common/can_layout.hpp"
+#include "ahrs/calibration.hpp"
+#include "ahrs/can_layout.hpp"
 #include "ahrs/hal/fake/deferred_spi.hpp"
 #include "app_fixture.hpp"
 
@@ -35,32 +35,32 @@ fw::AppConfig can_and_uart() {
 }
 
 /// The status frames among `frames`, unpacked; the number of complete statuses (frame 4 ends one).
-std::size_t unpack_statuses(const std::vector<hal::CanFrame>& frames, proto::BoardStatus& last) {
-  const proto::CanLayout layout{};
+std::size_t unpack_statuses(const std::vector<hal::CanFrame>& frames, ahrs::BoardStatus& last) {
+  const ahrs::CanLayout layout{};
   std::size_t complete = 0;
   for (const hal::CanFrame& f : frames) {
-    const proto::CanFrame p = hal::to_proto(f);
-    if (!proto::is_status_id(layout, p.id)) continue;
-    EXPECT_TRUE(proto::unpack_status(layout, p, last).ok());
-    if (p.id == layout.status_id(proto::kStatusFrameCount - 1)) ++complete;
+    const ahrs::CanFrame p = hal::to_proto(f);
+    if (!ahrs::is_status_id(layout, p.id)) continue;
+    EXPECT_TRUE(ahrs::unpack_status(layout, p, last).ok());
+    if (p.id == layout.status_id(ahrs::kStatusFrameCount - 1)) ++complete;
   }
   return complete;
 }
 
 TEST(AppLinks, UartAndCanDropsAreCountedApart) {
   FakeBoard b;
-  b.uart.set_capacity(2 * proto::kCheckedFrameLength);
-  b.can.set_capacity(3 + proto::kStatusFrameCount);  // one set and one status
+  b.uart.set_capacity(2 * ahrs::kCheckedFrameLength);
+  b.can.set_capacity(3 + ahrs::kStatusFrameCount);  // one set and one status
   fw::AppConfig cfg;
   cfg.uart_status = false;
   cfg.can_enabled = true;
   fw::App app(b.hal(true, true), cfg);
   ASSERT_TRUE(app.start().ok());
   b.clock.advance_us(100'000, [&] { app.poll(); });  // 10 ticks, nothing drains
-  const proto::BoardStatus s = app.board_status();
+  const ahrs::BoardStatus s = app.board_status();
   EXPECT_EQ(s.uart_frames_dropped, 8u);
   EXPECT_EQ(s.can_sets_dropped, 8u);  // 8 frames of room: two sets of 3
-  EXPECT_EQ(s.can_state, proto::CanState::kErrorActive);
+  EXPECT_EQ(s.can_state, ahrs::CanState::kErrorActive);
 }
 
 // Defect 7: a status needing more room than there is waits for it, and goes out whole.
@@ -73,7 +73,7 @@ TEST(AppLinks, CanStatusWaitsForRoomAndGoesOutWhole) {
     app.poll();
     (void)b.can.drain();  // the bus sends what was queued
   });
-  proto::BoardStatus st;
+  ahrs::BoardStatus st;
   EXPECT_EQ(unpack_statuses(b.can.sent(), st), 0u);  // never room for five frames
   EXPECT_EQ(app.counters().status_sent, 0u);
   b.can.set_capacity(8);
@@ -110,7 +110,7 @@ TEST(AppLinks, ListenOnlySendsNothingAndCountsNoDrops) {
   EXPECT_TRUE(b.can.sent().empty());
   const test::Decoded d = decode(b.uart.written_text());
   ASSERT_EQ(d.status.size(), 1u);
-  EXPECT_EQ(d.status[0].can_state, proto::CanState::kListenOnly);
+  EXPECT_EQ(d.status[0].can_state, ahrs::CanState::kListenOnly);
   EXPECT_TRUE(d.status[0].clock_fallback);
   EXPECT_EQ(d.status[0].can_sets_dropped, 0u);
   EXPECT_EQ(d.frames.size(), 100u);  // the UART carries on
@@ -122,7 +122,7 @@ TEST(AppLinks, BackendCountersReachTheStatus) {
   b.uart.set_rx_lost(12);
   fw::App app(all_links(b), can_and_uart());
   ASSERT_TRUE(app.start().ok());
-  const proto::BoardStatus s = app.board_status();
+  const ahrs::BoardStatus s = app.board_status();
   EXPECT_EQ(s.can_bus_off, 2u);     // wraps at 8 bits
   EXPECT_EQ(s.can_tx_aborted, 1u);  // wraps at 16 bits
   EXPECT_EQ(s.can_rx_overruns, 3u);
@@ -135,7 +135,7 @@ TEST(AppLinks, ReceivedBytesAndFramesAreTakenAndCounted) {
   ASSERT_TRUE(app.start().ok());
   const std::string command = "$PAHRS,STATUS*00\r\n";  // bytes only: nothing parses them yet
   b.uart.push_rx(std::as_bytes(std::span(command.data(), command.size())));
-  hal::CanFrame request{.id = proto::CanLayout{}.command_request_id(), .dlc = 8};
+  hal::CanFrame request{.id = ahrs::CanLayout{}.command_request_id(), .dlc = 8};
   hal::CanFrame other{.id = 0x555, .dlc = 1};
   for (int i = 0; i < 3; ++i) b.can.push_rx(request);
   b.can.push_rx(other);
@@ -151,8 +151,8 @@ TEST(AppLinks, ReceivedBytesAndFramesAreTakenAndCounted) {
   EXPECT_EQ(d.status[0].uart_rx_bytes, command.size());
 }
 
-cal::Calibration a_calibration() {
-  cal::Calibration c;
+ahrs::Calibration a_calibration() {
+  ahrs::Calibration c;
   c.gyro_null_valid = true;
   return c;
 }

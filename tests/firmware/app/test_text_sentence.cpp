@@ -7,7 +7,7 @@
 #include <string>
 
 #include "../decoded_text.hpp"
-#include "ahrs/common/checksum.hpp"
+#include "ahrs/checksum.hpp"
 
 namespace ahrs::fw {
 namespace {

@@ -7,8 +7,8 @@
 #include <cmath>
 
 #include "ahrs/fw/ads8344.hpp"
-#include "ahrs/hal/sim/ads8344_emulator.hpp"
-#include "ahrs/hal/sim/spi_slave.hpp"
+#include "ahrs/sim/ads8344_emulator.hpp"
+#include "ahrs/sim/spi_slave.hpp"
 
 namespace ahrs {
 namespace {
@@ -16,9 +16,9 @@ namespace {
 using fw::Ads8344;
 using fw::Ads8344Input;
 using fw::Ads8344PowerMode;
-using hal::sim::Ads8344Emulator;
-using hal::sim::MisoFault;
-using hal::sim::SimulatedSpiBus;
+using sim::Ads8344Emulator;
+using sim::MisoFault;
+using sim::SimulatedSpiBus;
 
 // Distinct voltages on every input of both chips: chip c, channel k.
 double volts(int chip, int k) { return 0.3 + 0.55 * k + 0.07 * chip; }

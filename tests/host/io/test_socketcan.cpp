@@ -1,5 +1,7 @@
 // SocketCAN backend and the CAN session on a real vcan0 (label can). On a kernel without vcan
 // these skip with the reason, and fail when the UML runner (AHRS_VCAN_REQUIRED=1) demands vcan0.
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -9,8 +11,8 @@
 #include <vector>
 
 #include "../../integration/vcan_env.hpp"
-#include "ahrs/common/can_layout.hpp"
-#include "ahrs/hal/linux/socketcan.hpp"
+#include "ahrs/can_layout.hpp"
+#include "ahrs/hal/posix/socketcan.hpp"
 #include "ahrs/io/session.hpp"
 #include "io_test_util.hpp"
 #include "live_session.hpp"
@@ -20,7 +22,7 @@ namespace {
 
 using hal::posix::SocketCan;
 
-hal::CanFrame to_hal(const proto::CanFrame& f) {
+hal::CanFrame to_hal(const ahrs::CanFrame& f) {
   hal::CanFrame h;
   h.id = f.id;
   h.dlc = f.dlc;
@@ -28,8 +30,8 @@ hal::CanFrame to_hal(const proto::CanFrame& f) {
   return h;
 }
 
-void send_set(SocketCan& tx, const proto::CanLayout& layout, std::uint16_t counter) {
-  for (const auto& f : proto::pack_sample(layout, test::level_sample(counter), counter)) {
+void send_set(SocketCan& tx, const ahrs::CanLayout& layout, std::uint16_t counter) {
+  for (const auto& f : ahrs::pack_sample(layout, test::level_sample(counter), counter)) {
     Status s = tx.send(to_hal(f));
     for (int retry = 0; s.code() == StatusCode::kResourceExhausted && retry < 100; ++retry) {
       struct timespec ts {
@@ -98,7 +100,7 @@ TEST(CanSession, SetsInAttitudeOutForeignTrafficIgnored) {
   auto& records = live.records;
   SocketCan tx;
   ASSERT_TRUE(tx.open(iface).ok());
-  const proto::CanLayout layout{};
+  const ahrs::CanLayout layout{};
   hal::CanFrame foreign;
   foreign.id = 0x300;
   foreign.dlc = 8;
@@ -130,7 +132,7 @@ TEST(CanSession, InterfaceDownAndUpIsSurvivedAndTheGapCounted) {
   auto& records = live.records;
   SocketCan tx;
   ASSERT_TRUE(tx.open(iface).ok());
-  const proto::CanLayout layout{};
+  const ahrs::CanLayout layout{};
   for (std::uint16_t c = 0; c < 20; ++c) send_set(tx, layout, c);
   for (int i = 0; i < 10; ++i) ASSERT_TRUE(s->step(20).ok());
   ASSERT_EQ(records.size(), 20u);
@@ -154,6 +156,40 @@ TEST(CanSession, InterfaceDownAndUpIsSurvivedAndTheGapCounted) {
   EXPECT_EQ(records[20].counter, 30u);
   EXPECT_EQ(records[20].lost, 10u);
   EXPECT_EQ(s->pipeline().stats().lost, 10u);
+}
+
+TEST(CanSession, AnInterfaceThatAppearsAfterStartIsNeitherADisconnectNorAReconnect) {
+  AHRS_REQUIRE_VCAN();  // the kernel can make vcan interfaces
+  // An interface of this test's own, so that it can be absent when the session starts.
+  const std::string iface = "ahrstest" + std::to_string(::getpid() % 100000);
+  (void)std::system(("ip link del dev " + iface + " 2>/dev/null").c_str());
+  {
+    SessionConfig cfg = can_config(iface);
+    cfg.wait_for_device = true;
+    test::LiveSession live(cfg);
+    ASSERT_NE(live.s, nullptr);
+    for (int i = 0; i < 3; ++i) ASSERT_TRUE(live.s->step(20).ok());
+    EXPECT_FALSE(live.s->source().link().up);
+    ASSERT_EQ(
+        std::system(
+            ("ip link add dev " + iface + " type vcan && ip link set up dev " + iface).c_str()),
+        0);
+    SocketCan tx;
+    ASSERT_TRUE(tx.open(iface).ok()) << tx.error_text();
+    const ahrs::CanLayout layout{};
+    // The session retries with back-off (100 ms doubling): keep sending until sets arrive.
+    std::uint16_t counter = 0;
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (live.records.empty() && std::chrono::steady_clock::now() < end) {
+      send_set(tx, layout, counter++);
+      ASSERT_TRUE(live.s->step(20).ok());
+    }
+    EXPECT_FALSE(live.records.empty());
+    EXPECT_TRUE(live.s->source().link().up);
+    EXPECT_EQ(live.s->source().link().disconnects, 0u);
+    EXPECT_EQ(live.s->source().link().reconnects, 0u);  // as the serial source counts it
+  }
+  EXPECT_EQ(std::system(("ip link del dev " + iface).c_str()), 0);
 }
 
 }  // namespace

@@ -3,7 +3,7 @@
 //   --scenario still|turn|cart  --scenario-file FILE  --rate HZ  --form checked|paper
 //   --baud N  --out pty|stdout|FILE|TTY  --can IFACE  --can-base-id 0xNNN  --duration S
 //   --fast  --seed N  --truth FILE  --write-calibration FILE
-// plus --flash FILE, --cal-in-flash, --fault SPEC, --no-status, --pty-hold, --link PATH.
+// plus --flash FILE, --cal-in-flash, --fault FAULT, --no-status, --pty-hold, --link PATH.
 #include <CLI/CLI.hpp>
 
 #include <csignal>
@@ -11,7 +11,7 @@
 #include <fstream>
 #include <string>
 
-#include "ahrs/common/can_layout.hpp"
+#include "ahrs/can_layout.hpp"
 #include "board_sim.hpp"
 #include "sim_config.hpp"
 
@@ -37,7 +37,7 @@ void print_report(const ahrs::board::SimReport& r) {
                static_cast<unsigned long long>(r.uart_bytes_sent),
                static_cast<unsigned long long>(r.uart_bytes_lost), c.can_frames_sent,
                c.can_sets_dropped, c.status_sent, c.status_dropped, c.watchdog_kicks,
-               r.watchdog_expiries, ahrs::proto::to_string(r.calibration),
+               r.watchdog_expiries, ahrs::to_string(r.calibration),
                static_cast<unsigned long long>(r.spi_bytes));
 }
 
@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
                  "should follow a restarted board");
   CLI11_PARSE(cli, argc, argv);
 
-  ahrs::hal::sim::parse_scenario_kind(scenario.c_str(), opt.scenario.kind);
+  ahrs::sim::parse_scenario_kind(scenario.c_str(), opt.scenario.kind);
   if (!scenario_file.empty()) {
     std::string err;
     if (!ahrs::board::load_scenario_file(scenario_file, opt, err).ok()) {
@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
     }
     // An explicit --scenario wins over the file.
     if (cli.count("--scenario") != 0) {
-      ahrs::hal::sim::parse_scenario_kind(scenario.c_str(), opt.scenario.kind);
+      ahrs::sim::parse_scenario_kind(scenario.c_str(), opt.scenario.kind);
     }
   }
   if (seed) {
@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
   {
     char* end = nullptr;
     const unsigned long id = std::strtoul(base_id.c_str(), &end, 0);
-    if (end == base_id.c_str() || *end != '\0' || id + ahrs::proto::kIdCount - 1 > 0x7FF) {
+    if (end == base_id.c_str() || *end != '\0' || id + ahrs::kIdCount - 1 > 0x7FF) {
       std::fprintf(stderr, "ahrs-board-sim: --can-base-id %s: need 0..0x7F6\n", base_id.c_str());
       return 2;
     }
@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
   }
   const double run_s = opt.duration_s.value_or(sim.scenario().duration_s());
   std::fprintf(stderr, "ahrs-board-sim: scenario %s, %u Hz, %s%s\n",
-               ahrs::hal::sim::to_string(opt.scenario.kind), opt.rate_hz,
+               ahrs::sim::to_string(opt.scenario.kind), opt.rate_hz,
                run_s > 0 ? (std::to_string(run_s) + " s").c_str() : "until stopped",
                opt.fast ? ", fast" : ", real time");
   const ahrs::board::SimReport rep = sim.run(g_stop);

@@ -32,9 +32,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "ahrs/common/board_status.hpp"
-#include "ahrs/common/sample.hpp"
-#include "ahrs/common/status.hpp"
+#include "ahrs/board_status.hpp"
 #include "ahrs/fw/ads8344.hpp"
 #include "ahrs/fw/calibration_store.hpp"
 #include "ahrs/hal/byte_stream.hpp"
@@ -43,6 +41,8 @@
 #include "ahrs/hal/flash.hpp"
 #include "ahrs/hal/spi.hpp"
 #include "ahrs/hal/watchdog.hpp"
+#include "ahrs/sample.hpp"
+#include "ahrs/status.hpp"
 
 namespace ahrs::fw {
 
@@ -53,7 +53,7 @@ inline constexpr std::uint8_t kFirmwareVersionMinor = 2;  ///< 0.2: the 17-field
 /// Form of the UART sample frames.
 enum class UartForm : std::uint8_t {
   kOff,      ///< no sample frames on the UART (status sentences still go out if a UART is given)
-  kChecked,  ///< "$GPADC,<counter>,...*hh\r\n" (SPEC 5, default)
+  kChecked,  ///< "$GPADC,<counter>,...*hh\r\n" (default; grammar in ahrs/gpadc.hpp)
   kPaper,    ///< the paper's frame byte for byte, "$GPADC,0x....,...,N"
 };
 
@@ -130,16 +130,16 @@ class App final : public hal::TickHandler, private AdcReadHandler {
   /// Writes a new calibration record to flash (erase, program, read back) and adopts it. The only
   /// path to a flash erase: call it for an explicit command only. Sampling stops for the erase
   /// and the ticks it takes are skipped in the sample counter and reported (sample_gap).
-  Status store_calibration(const cal::Calibration& calibration);
+  Status store_calibration(const ahrs::Calibration& calibration);
 
-  [[nodiscard]] proto::CalibrationState calibration_state() const { return cal_.state(); }
+  [[nodiscard]] ahrs::CalibrationState calibration_state() const { return cal_.state(); }
   [[nodiscard]] const CalibrationStore& calibration() const { return cal_; }
 
   /// Snapshot of the counters (consistent enough for reporting; no lock needed).
   [[nodiscard]] AppCounters counters() const;
 
   /// The status message as it would be sent now.
-  [[nodiscard]] proto::BoardStatus board_status() const;
+  [[nodiscard]] ahrs::BoardStatus board_status() const;
 
   /// The last sample set taken (for bring-up and tests).
   [[nodiscard]] RawSample last_sample() const { return last_sample_; }
@@ -158,7 +158,7 @@ class App final : public hal::TickHandler, private AdcReadHandler {
   void send_uart_sample(const Queued& q);
   void send_can_sample(const Queued& q);
   [[nodiscard]] bool can_sending() const;
-  [[nodiscard]] proto::CanState can_state() const;
+  [[nodiscard]] ahrs::CanState can_state() const;
   void take_status();
   void send_pending_status();
   [[nodiscard]] bool send_uart_status();
@@ -191,7 +191,7 @@ class App final : public hal::TickHandler, private AdcReadHandler {
 
   // Written by poll() only.
   AppCounters tx_{};
-  proto::BoardStatus status_{};  ///< the status being sent (taken at its period)
+  ahrs::BoardStatus status_{};  ///< the status being sent (taken at its period)
   bool uart_status_pending_ = false;
   bool can_status_pending_ = false;
   bool gap_pending_ = false;  ///< ticks were skipped and no status said so yet
