@@ -10,6 +10,7 @@
 #include <cstring>
 
 #include "ahrs/calibration.hpp"
+#include "ahrs/can_layout.hpp"
 #include "ahrs/fw/calibration_store.hpp"
 #include "ahrs/hal/posix/fd_writer.hpp"
 #include "ahrs/hal/posix/serial_port.hpp"
@@ -140,6 +141,8 @@ Status BoardSim::setup(std::string& error) {
     can_ = std::make_unique<hal::posix::SocketCan>();
     hal::posix::SocketCanOptions co;
     co.error_frames = false;
+    // As the board's filter bank 0: only the command request ID reaches the app.
+    co.filters = {{.id = ahrs::CanLayout{opt_.can_base_id}.command_request_id()}};
     if (Status s = can_->open(opt_.can_iface, co); !s.ok()) {
       error = "cannot open CAN interface " + opt_.can_iface + ": " + can_->error_text();
       return s;

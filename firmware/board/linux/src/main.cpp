@@ -27,7 +27,7 @@ void print_report(const ahrs::board::SimReport& r) {
                "  ticks %llu  samples %u  sample_overruns %u  spi_faults %u  railed %u\n"
                "  uart: frames_sent %u  frames_dropped %u  write_errors %u  "
                "bytes %llu accepted, %llu sent, %llu lost on the line\n"
-               "  can: frames_sent %u  sets_dropped %u\n"
+               "  can: frames_sent %u  sets_dropped %u  rx_commands %u  rx_foreign %u\n"
                "  status_sent %u  status_dropped %u  watchdog_kicks %u  watchdog_expiries %u\n"
                "  calibration %s  spi_bytes %llu\n",
                r.stop_reason.c_str(), r.sim_time_s, r.wall_time_s,
@@ -36,9 +36,9 @@ void print_report(const ahrs::board::SimReport& r) {
                static_cast<unsigned long long>(r.uart_bytes_accepted),
                static_cast<unsigned long long>(r.uart_bytes_sent),
                static_cast<unsigned long long>(r.uart_bytes_lost), c.can_frames_sent,
-               c.can_sets_dropped, c.status_sent, c.status_dropped, c.watchdog_kicks,
-               r.watchdog_expiries, ahrs::to_string(r.calibration),
-               static_cast<unsigned long long>(r.spi_bytes));
+               c.can_sets_dropped, c.can_rx_commands, c.can_rx_foreign, c.status_sent,
+               c.status_dropped, c.watchdog_kicks, r.watchdog_expiries,
+               ahrs::to_string(r.calibration), static_cast<unsigned long long>(r.spi_bytes));
 }
 
 }  // namespace

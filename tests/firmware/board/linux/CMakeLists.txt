@@ -10,7 +10,7 @@ target_compile_definitions(test_fw_board_sim PRIVATE
 add_dependencies(test_fw_board_sim ahrs-board-sim)
 ahrs_add_gtest(test_fw_board_sim_can
   SOURCES test_board_sim_can.cpp
-  LIBS ahrs_hal_linux ahrs_common
+  LIBS ahrs_board_sim ahrs_hal_linux ahrs_common
   LABELS can TIMEOUT 60)
 target_compile_definitions(test_fw_board_sim_can PRIVATE
   AHRS_BOARD_SIM="$<TARGET_FILE:ahrs-board-sim>")

@@ -13,6 +13,7 @@
 
 #include "ahrs/can_layout.hpp"
 #include "ahrs/hal/posix/socketcan.hpp"
+#include "board_sim.hpp"
 
 namespace ahrs {
 namespace {
@@ -64,6 +65,40 @@ TEST(BoardSimCan, SampleSetsAndStatusOnVcan) {
   EXPECT_EQ(status_frames, 2u * ahrs::kStatusFrameCount);
   EXPECT_EQ(status.sample_rate_hz, 100);
   EXPECT_EQ(status.samples, 201u);  // the status at t = 2 s follows tick 200
+}
+
+// As the board's filter bank 0, the simulator's socket passes only the command request ID: a
+// flood of other IDs never reaches the app (on the board the hardware drops them).
+TEST(BoardSimCan, OnlyTheCommandRequestIdReachesTheApp) {
+  hal::posix::SocketCan tx;
+  if (!tx.open("vcan0").ok()) GTEST_SKIP() << "no vcan0: " << tx.error_text();
+  board::SimOptions o;
+  o.scenario.kind = sim::ScenarioKind::kStill;
+  o.can_iface = "vcan0";
+  o.can_base_id = 0x140;
+  o.duration_s = 1.5;
+  board::BoardSim sim(o);
+  std::string error;
+  ASSERT_TRUE(sim.setup(error).ok()) << error;
+  const volatile std::sig_atomic_t stop = 0;
+  board::SimReport rep;
+  std::thread run([&] { rep = sim.run(stop); });
+  const ahrs::CanLayout layout{0x140};
+  const hal::CanFrame command{.id = layout.command_request_id(), .dlc = 8};
+  const hal::CanFrame others[] = {{.id = layout.command_response_id(), .dlc = 8},
+                                  {.id = layout.command_request_id() + 0x100, .dlc = 8},
+                                  {.id = 0x080, .dlc = 1},
+                                  {.id = layout.command_request_id(), .extended = true, .dlc = 8}};
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  for (int i = 0; i < 5; ++i) {
+    for (const hal::CanFrame& f : others) ASSERT_TRUE(tx.send(f).ok()) << tx.error_text();
+    ASSERT_TRUE(tx.send(command).ok()) << tx.error_text();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  run.join();
+  EXPECT_EQ(rep.app.can_rx_commands, 5u);
+  EXPECT_EQ(rep.app.can_rx_foreign, 0u);
+  EXPECT_GT(rep.app.can_frames_sent, 0u);
 }
 
 }  // namespace
