@@ -11,6 +11,7 @@
 #include <fstream>
 #include <string>
 
+#include "ahrs/can_layout.hpp"
 #include "board_sim.hpp"
 #include "sim_config.hpp"
 
@@ -24,9 +25,9 @@ void print_report(const ahrs::board::SimReport& r) {
   std::fprintf(stderr,
                "ahrs-board-sim: stopped (%s) after %.3f s simulated, %.3f s wall\n"
                "  ticks %llu  samples %u  sample_overruns %u  spi_faults %u  railed %u\n"
-               "  uart: frames_sent %u  frames_dropped_tx_full %u  write_errors %u  "
+               "  uart: frames_sent %u  frames_dropped %u  write_errors %u  "
                "bytes %llu accepted, %llu sent, %llu lost on the line\n"
-               "  can: frames_sent %u  sets_dropped %u\n"
+               "  can: frames_sent %u  sets_dropped %u  rx_commands %u  rx_foreign %u\n"
                "  status_sent %u  status_dropped %u  watchdog_kicks %u  watchdog_expiries %u\n"
                "  calibration %s  spi_bytes %llu\n",
                r.stop_reason.c_str(), r.sim_time_s, r.wall_time_s,
@@ -35,9 +36,9 @@ void print_report(const ahrs::board::SimReport& r) {
                static_cast<unsigned long long>(r.uart_bytes_accepted),
                static_cast<unsigned long long>(r.uart_bytes_sent),
                static_cast<unsigned long long>(r.uart_bytes_lost), c.can_frames_sent,
-               c.can_sets_dropped, c.status_sent, c.status_dropped, c.watchdog_kicks,
-               r.watchdog_expiries, ahrs::to_string(r.calibration),
-               static_cast<unsigned long long>(r.spi_bytes));
+               c.can_sets_dropped, c.can_rx_commands, c.can_rx_foreign, c.status_sent,
+               c.status_dropped, c.watchdog_kicks, r.watchdog_expiries,
+               ahrs::to_string(r.calibration), static_cast<unsigned long long>(r.spi_bytes));
 }
 
 }  // namespace
@@ -106,8 +107,8 @@ int main(int argc, char** argv) {
   {
     char* end = nullptr;
     const unsigned long id = std::strtoul(base_id.c_str(), &end, 0);
-    if (end == base_id.c_str() || *end != '\0' || id + 5 > 0x7FF) {
-      std::fprintf(stderr, "ahrs-board-sim: --can-base-id %s: need 0..0x7FA\n", base_id.c_str());
+    if (end == base_id.c_str() || *end != '\0' || id + ahrs::kIdCount - 1 > 0x7FF) {
+      std::fprintf(stderr, "ahrs-board-sim: --can-base-id %s: need 0..0x7F6\n", base_id.c_str());
       return 2;
     }
     opt.can_base_id = static_cast<std::uint16_t>(id);

@@ -2,13 +2,13 @@
 // SysTick as the sample timer's fall-back when TIM2 does not work (a broken timer or an emulator
 // that does not model it must not leave the board without ticks). Two checks, both bounded:
 //  1. at start: TIM2_CNT must move within kCountCheckPolls polls;
-//  2. while running: SysTick counts TIM2's update interrupts over windows of at least 100 ms
-//     (and 2 periods); fewer than half or more than twice the expected number in a window
+//  2. while running: SysTick counts TIM2's update interrupts over windows of at least 200 ms
+//     (and 20 periods); fewer than 80 % or more than 120 % (+1) of the expected number in a window
 //     switches the ticks to SysTick for good. (QEMU's STM32F2xx timer counts but raises its update
 //     interrupt at the wrong times; this check catches that.)
 //
 //   SysTickClock clock;  clock.start(clocks);            // 1 ms interrupt, now_us() to ~1 us
-//   Tim2SampleTimer timer(clock, clocks);
+//   Tim2SampleTimer timer(clock);
 //   ahrs::Status s = timer.start(100, app);              // app.on_tick() at 100 Hz
 //   if (timer.on_systick_fallback()) { /* report */ }
 //
@@ -22,6 +22,17 @@
 #include "ahrs/hal/stm32f4/clock_tree.hpp"
 
 namespace ahrs::hal::stm32f4 {
+
+/// For code that must mask interrupts for longer than a millisecond (the flash erase): take
+/// begin_masked_time() after masking, count the SysTick wraps while waiting (SysTick CTRL
+/// COUNTFLAG: set at each wrap, cleared by reading CTRL), and hand them to end_masked_time()
+/// before unmasking. The clock then gets the milliseconds its interrupt could not count: while
+/// masked, any number of wraps leave one pending interrupt, which counts one of them.
+struct MaskedTime {
+  bool tick_pending = false;  ///< a wrap before the mask was already pending (counted by it)
+};
+MaskedTime begin_masked_time();
+void end_masked_time(MaskedTime started, std::uint32_t wraps_seen);
 
 inline constexpr unsigned kSysTickPriority = 0;
 inline constexpr unsigned kTim2Priority = 1;
@@ -46,6 +57,7 @@ class SysTickClock final : public hal::Clock {
 
  private:
   friend class Tim2SampleTimer;
+  friend void end_masked_time(MaskedTime started, std::uint32_t wraps_seen);
   [[nodiscard]] std::uint64_t DoNowUs() const override;
   /// Read live: the clock security system may switch to the HSI after start().
   [[nodiscard]] hal::ClockSource DoSource() const override { return current_clocks().hal_source(); }
@@ -67,7 +79,8 @@ class Tim2SampleTimer final : public hal::SampleTimer {
   /// moves within a handful of polls; 2000 polls is ~0.1 ms at 168 MHz).
   static constexpr std::uint32_t kCountCheckPolls = 2'000;
 
-  Tim2SampleTimer(SysTickClock& systick, const ClockTree& tree) : systick_(systick), tree_(tree) {}
+  /// The reload follows the clock tree as configured when start() runs (current_clocks()).
+  explicit Tim2SampleTimer(SysTickClock& systick) : systick_(systick) {}
 
   /// Why the ticks come from SysTick (at 1 ms resolution: exact on average, up to 1 ms jitter for
   /// rates that do not divide 1000), or kNone while TIM2 delivers them.
@@ -91,7 +104,6 @@ class Tim2SampleTimer final : public hal::SampleTimer {
   bool tim2_counts();
 
   SysTickClock& systick_;
-  ClockTree tree_;
   void switch_to_systick(Fallback why);
 
   hal::TickHandler* handler_ = nullptr;
@@ -101,7 +113,7 @@ class Tim2SampleTimer final : public hal::SampleTimer {
   // Supervision of TIM2 (SysTick context; TIM2 only increments window_ticks_).
   volatile std::uint32_t window_ticks_ = 0;
   std::uint32_t window_ms_ = 0;
-  std::uint32_t window_len_ms_ = 100;
+  std::uint32_t window_len_ms_ = 200;
   std::uint32_t window_expected_ = 0;
   std::uint32_t bad_window_ticks_ = 0;
 };
