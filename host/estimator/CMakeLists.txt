@@ -5,7 +5,7 @@ add_library(ahrs_estimator STATIC
   src/gyro.cpp
   src/paper.cpp
   src/mekf.cpp
-  src/any_filter.cpp)
+  src/butterworth.cpp)
 target_include_directories(ahrs_estimator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ahrs_estimator PUBLIC Eigen3::Eigen ahrs_common PRIVATE ahrs_warnings)
 target_compile_features(ahrs_estimator PUBLIC cxx_std_20)

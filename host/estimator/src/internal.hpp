@@ -3,14 +3,9 @@
 
 #include <cmath>
 
-#include "ahrs/est/types.hpp"
+#include <Eigen/Core>
 
 namespace ahrs::est::detail {
-
-/// True when the sample's magnetometer can be used: flagged valid, finite and not all zero.
-inline bool mag_usable(const ImuSample& s) {
-  return s.mag_valid && s.mag.allFinite() && s.mag.squaredNorm() > 0.0;
-}
 
 /// Right-multiplication matrix: q (x) p = right_mat(p) * q, q and p as [w x y z].
 inline Eigen::Matrix4d right_mat(double w, double x, double y, double z) {

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "ahrs/est/filters.hpp"
 #include "ahrs/est/frames.hpp"
+#include "ahrs/est/paper_filter.hpp"
 #include "internal.hpp"
 
 namespace ahrs::est {
@@ -107,9 +107,9 @@ void PaperFilter::initialise(const ImuSample& s, bool use_mag) {
 
 const Estimate& PaperFilter::update(const ImuSample& s) {
   double dt = 0.0;
-  const auto action = gate_.classify(s, counters_, est_.flags, cfg_.max_gap_s, dt);
+  const auto action = gate_.classify(s, counters_, est_.flags, cfg_, dt);
   if (action == SampleGate::Action::kReject) return est_;
-  const bool use_mag = detail::mag_usable(s);
+  const bool use_mag = mag_usable(s);
   if (!use_mag) ++counters_.mag_ignored;
   est_.flags.mag_used = use_mag;
   est_.flags.gated = false;
@@ -166,9 +166,10 @@ const Estimate& PaperFilter::update(const ImuSample& s) {
   const Eigen::Matrix<double, 4, 3> k = p_ * hm.transpose() * s_mat.inverse();  // eq. (13)
   x_ += k * y;                                                                  // eq. (12)
   p_ = (Mat4::Identity() - k * hm) * p_;                                        // eq. (15)
-  p_ = 0.5 * (p_ + p_.transpose());  // keep P symmetric against rounding (not in the paper)
-  x_.normalize();                    // renormalise q (section 3.2)
-  if (!x_.allFinite()) {             // cannot happen with the guards above; never emit NaN
+  p_ = 0.5 * (p_ + p_.transpose());          // keep P symmetric against rounding (not in the paper)
+  x_.normalize();                            // renormalise q (section 3.2)
+  if (!x_.allFinite() || !p_.allFinite()) {  // cannot happen with bounded input; never emit NaN
+    ++counters_.state_resets;
     initialise(s, use_mag);
   }
   est_.t_s = s.t_s;

@@ -101,6 +101,22 @@ inline bool read_broad(const std::filesystem::path& p, BroadTrial& t) {
   return !t.samples.empty();
 }
 
+/// The 2-fold split of the ten development trials (docs/evaluation.md), stratified so that each
+/// half has three undisturbed trials (a slow and a fast rotation or combined motion, and a
+/// translation) and two disturbed ones (one of them a magnet):
+///   A: 01 slow rotation, 06 fast rotation, 15 fast translation, 24 tapping, 28 stationary magnet
+///   B: 04 slow rotation with breaks, 10 slow translation, 21 fast combined, 26 phone vibration,
+///      32 attached magnet.
+/// Returns 'A', 'B', or 0 for a trial outside the ten (its name must start with the number).
+inline char broad_fold(const std::string& trial_name) {
+  const std::string n = trial_name.substr(0, 2);
+  for (const char* a : {"01", "06", "15", "24", "28"})
+    if (n == a) return 'A';
+  for (const char* b : {"04", "10", "21", "26", "32"})
+    if (n == b) return 'B';
+  return 0;
+}
+
 struct BroadErrors {
   double total_deg = 0, heading_deg = 0, inclination_deg = 0;
   std::size_t rows = 0;

@@ -1,19 +1,26 @@
-// est_broad_runner: runs the filters over the BROAD trials and prints BROAD's figures.
-//   build/<dir>/tests/host/estimator/est_broad_runner [filter...] [key=value...]
-// key=value overrides FilterConfig fields (for studying sensitivity; defaults are what counts).
+// est_broad_runner: runs the filters over the BROAD trials and prints BROAD's figures, per trial
+// and per fold of the 2-fold split of the ten development trials (docs/evaluation.md).
+//   build/<dir>/tests/host/estimator/est_broad_runner [filter...] [key=value...] [fold=A|B|all]
+//   build/<dir>/tests/host/estimator/est_broad_runner cv [filter] key=v1,v2,... [key2=...]
+//   ... dump=DIR writes each trial's per-sample estimate, error and flags to DIR/<trial>_<f>.csv
+// key=value overrides FilterConfig fields (for studying sensitivity; the defaults are what counts).
+// `cv` runs the 2-fold protocol for a grid of values: for each fold it picks the grid point with
+// the lowest mean total RMSE on that fold and reports the other fold's figures with it, so every
+// reported figure comes from trials the choice never saw.
+#include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "broad_data.hpp"
 
 using namespace ahrs::est;
 
-static bool set_param(FilterConfig& c, const std::string& kv) {
-  const auto eq = kv.find('=');
-  if (eq == std::string::npos) return false;
-  const std::string k = kv.substr(0, eq);
-  const double v = std::atof(kv.c_str() + eq + 1);
+namespace {
+
+bool set_param(FilterConfig& c, const std::string& k, double v) {
 #define P(name)     \
   if (k == #name) { \
     c.name = v;     \
@@ -26,12 +33,15 @@ static bool set_param(FilterConfig& c, const std::string& kv) {
   P(gyro_bias_init_std_radps);
   P(accel_std_mps2);
   P(mag_heading_std_rad);
+  P(mag_delay_tau_s);
+  P(mag_heading_rest_std_rad);
   P(accel_reject_mps2);
   P(gate_sigma);
   P(mag_norm_tol);
   P(mag_dip_tol_rad);
   P(mag_reject_timeout_s);
-  P(mag_new_time_s);
+  P(mag_new_turn_rad);
+  P(mag_min_clean_s);
   P(mag_ref_tau_s);
   P(update_period_s);
   P(rest_gyro_th_radps);
@@ -40,7 +50,6 @@ static bool set_param(FilterConfig& c, const std::string& kv) {
   P(rest_bias_std_radps);
   P(accel_lp_tau_s);
   P(gyro_scale_noise);
-  P(accel_bias_gain);
   P(rest_rate_th_radps);
   P(mag_init_time_s);
   P(rest_bias_reopen_std_radps);
@@ -53,6 +62,10 @@ static bool set_param(FilterConfig& c, const std::string& kv) {
     c.bias_estimation = v != 0;
     return true;
   }
+  if (k == "gyro_noise_learning") {
+    c.gyro_noise_learning = v != 0;
+    return true;
+  }
   if (k == "rest_detection") {
     c.rest_detection = v != 0;
     return true;
@@ -60,49 +73,225 @@ static bool set_param(FilterConfig& c, const std::string& kv) {
   return false;
 }
 
+struct Mean {
+  double total = 0, heading = 0, inclination = 0;
+  int n = 0;
+  void add(const sim::BroadErrors& e) {
+    total += e.total_deg;
+    heading += e.heading_deg;
+    inclination += e.inclination_deg;
+    ++n;
+  }
+  [[nodiscard]] Mean mean() const {
+    const double k = n > 0 ? 1.0 / n : 0.0;
+    return {total * k, heading * k, inclination * k, n};
+  }
+};
+
+using Trials = std::vector<sim::BroadTrial>;
+
+/// Errors of `filter` with `cfg` on every trial (nullopt-like: rows = 0 for an unknown filter).
+std::vector<sim::BroadErrors> score(const std::string& filter, const FilterConfig& cfg,
+                                    const Trials& trials) {
+  std::vector<sim::BroadErrors> out;
+  for (const auto& t : trials) {
+    auto f = AnyFilter::make(filter, cfg);
+    if (!f) return {};
+    out.push_back(sim::run_broad(*f, t));
+  }
+  return out;
+}
+
+Mean fold_mean(const std::vector<sim::BroadErrors>& e, const Trials& trials, char fold) {
+  Mean m;
+  for (std::size_t i = 0; i < trials.size(); ++i) {
+    if (fold == 0 || sim::broad_fold(trials[i].name) == fold) m.add(e[i]);
+  }
+  return m.mean();
+}
+
+void print_mean(const char* label, const Mean& m) {
+  std::printf("  %-44s %7.3f %7.3f %7.3f\n", label, m.total, m.heading, m.inclination);
+}
+
+/// Per-sample output of `filter` on each trial: DIR/<trial>_<filter>.csv with t, the
+/// sensor-to-ENU estimate, the error split (deg) and the flags.
+void dump(const std::string& dir, const std::string& filter, const FilterConfig& cfg,
+          const Trials& trials) {
+  for (const auto& t : trials) {
+    auto f = AnyFilter::make(filter, cfg);
+    if (!f) return;
+    const std::string path = dir + "/" + t.name + "_" + filter + ".csv";
+    std::FILE* out = std::fopen(path.c_str(), "w");
+    if (out == nullptr) return;
+    std::fprintf(out,
+                 "t,qw,qx,qy,qz,heading_err_deg,incl_err_deg,at_rest,mag_disturbed,mag_used,"
+                 "accel_rejected,bz_radps,p_heading_deg\n");
+    for (std::size_t i = 0; i < t.samples.size(); ++i) {
+      const Estimate& e = f->update(t.samples[i]);
+      const Eigen::Quaterniond q = ned_to_enu(e.q_nb);
+      double h = NAN, incl = NAN;
+      if (t.gt[i].coeffs().allFinite()) {
+        const Eigen::Quaterniond d = q * t.gt[i].normalized().conjugate();
+        const double w = std::abs(d.w()), z = std::abs(d.z());
+        h = 2.0 * std::atan2(z, w) * 180.0 / kPi;
+        incl = 2.0 * std::acos(std::min(1.0, std::hypot(w, z))) * 180.0 / kPi;
+      }
+      std::fprintf(out, "%.5f,%.8f,%.8f,%.8f,%.8f,%.4f,%.4f,%d,%d,%d,%d,%.6e,%.4f\n",
+                   t.samples[i].t_s, q.w(), q.x(), q.y(), q.z(), h, incl, e.flags.at_rest,
+                   e.flags.mag_disturbed, e.flags.mag_used, e.flags.accel_rejected,
+                   e.gyro_bias_radps.z(), std::sqrt(e.attitude_cov_rad2(2, 2)) * 180.0 / kPi);
+    }
+    std::fclose(out);
+  }
+}
+
+int run_plain(const std::vector<std::string>& filters, const FilterConfig& cfg,
+              const Trials& trials) {
+  for (const auto& fn : filters) {
+    const auto e = score(fn, cfg, trials);
+    if (e.empty()) {
+      std::fprintf(stderr, "unknown filter %s\n", fn.c_str());
+      return 2;
+    }
+    std::printf("filter %s: RMSE deg total / heading / inclination\n", fn.c_str());
+    for (std::size_t i = 0; i < trials.size(); ++i) {
+      std::printf("  %-44s %7.2f %7.2f %7.2f  fold %c\n", trials[i].name.c_str(), e[i].total_deg,
+                  e[i].heading_deg, e[i].inclination_deg, sim::broad_fold(trials[i].name));
+    }
+    print_mean("fold A", fold_mean(e, trials, 'A'));
+    print_mean("fold B", fold_mean(e, trials, 'B'));
+    print_mean("MEAN", fold_mean(e, trials, 0));
+  }
+  return 0;
+}
+
+struct Axis {
+  std::string key;
+  std::vector<double> values;
+};
+
+/// Every combination of the grid's values, as key=value settings on top of `base`.
+void for_each_point(const std::vector<Axis>& grid, FilterConfig base, std::size_t k,
+                    std::string label,
+                    const std::function<void(const FilterConfig&, const std::string&)>& fn) {
+  if (k == grid.size()) {
+    fn(base, label);
+    return;
+  }
+  for (double v : grid[k].values) {
+    FilterConfig c = base;
+    set_param(c, grid[k].key, v);
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%s%s=%g", label.empty() ? "" : " ", grid[k].key.c_str(), v);
+    for_each_point(grid, c, k + 1, label + buf, fn);
+  }
+}
+
+int run_cv(const std::string& filter, const std::vector<Axis>& grid, const FilterConfig& base,
+           const Trials& trials) {
+  struct Point {
+    std::string label;
+    Mean a, b;
+  };
+  std::vector<Point> points;
+  for_each_point(grid, base, 0, "", [&](const FilterConfig& c, const std::string& label) {
+    const auto e = score(filter, c, trials);
+    if (e.empty()) return;
+    points.push_back({label, fold_mean(e, trials, 'A'), fold_mean(e, trials, 'B')});
+    std::printf("  %-52s A %6.3f %6.3f %6.3f | B %6.3f %6.3f %6.3f\n", label.c_str(),
+                points.back().a.total, points.back().a.heading, points.back().a.inclination,
+                points.back().b.total, points.back().b.heading, points.back().b.inclination);
+  });
+  if (points.empty()) return 2;
+  const Point* best_a = &points[0];
+  const Point* best_b = &points[0];
+  for (const Point& p : points) {
+    if (p.a.total < best_a->a.total) best_a = &p;
+    if (p.b.total < best_b->b.total) best_b = &p;
+  }
+  std::printf("chosen on A: %s -> held-out B %6.3f %6.3f %6.3f\n", best_a->label.c_str(),
+              best_a->b.total, best_a->b.heading, best_a->b.inclination);
+  std::printf("chosen on B: %s -> held-out A %6.3f %6.3f %6.3f\n", best_b->label.c_str(),
+              best_b->a.total, best_b->a.heading, best_b->a.inclination);
+  std::printf("2-fold held-out mean: %6.3f %6.3f %6.3f\n",
+              0.5 * (best_a->b.total + best_b->a.total),
+              0.5 * (best_a->b.heading + best_b->a.heading),
+              0.5 * (best_a->b.inclination + best_b->a.inclination));
+  return 0;
+}
+
+std::vector<double> parse_list(const std::string& s) {
+  std::vector<double> v;
+  std::size_t pos = 0;
+  while (pos <= s.size()) {
+    const std::size_t comma = s.find(',', pos);
+    v.push_back(std::atof(s.substr(pos, comma - pos).c_str()));
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  return v;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   std::vector<std::string> filters;
+  std::vector<Axis> grid;
   FilterConfig cfg;
+  char fold = 0;
+  bool cv = false;
+  std::string dump_dir;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a.find('=') != std::string::npos) {
-      if (!set_param(cfg, a)) {
-        std::fprintf(stderr, "unknown parameter %s\n", a.c_str());
+    const auto eq = a.find('=');
+    if (a == "cv") {
+      cv = true;
+    } else if (eq == std::string::npos) {
+      filters.push_back(a);
+    } else if (a.substr(0, eq) == "dump") {
+      dump_dir = a.substr(eq + 1);
+    } else if (a.substr(0, eq) == "fold") {
+      fold = a[eq + 1] == 'a' || a[eq + 1] == 'A'
+                 ? 'A'
+                 : (a[eq + 1] == 'b' || a[eq + 1] == 'B' ? 'B' : 0);
+    } else {
+      const std::string key = a.substr(0, eq);
+      const auto values = parse_list(a.substr(eq + 1));
+      FilterConfig probe;
+      if (!set_param(probe, key, values.front())) {
+        std::fprintf(stderr, "unknown parameter %s\n", key.c_str());
         return 2;
       }
-    } else {
-      filters.push_back(a);
+      if (values.size() > 1 || cv) {
+        grid.push_back({key, values});
+      } else {
+        set_param(cfg, key, values.front());
+      }
     }
   }
-  if (filters.empty())
-    for (auto n : AnyFilter::names()) filters.emplace_back(n);
-  std::vector<sim::BroadTrial> trials;
+  if (filters.empty()) {
+    if (cv) filters.emplace_back(AnyFilter::kDefaultName);
+    for (auto n : AnyFilter::names())
+      if (!cv) filters.emplace_back(n);
+  }
+  Trials trials;
   for (const auto& p : sim::broad_files()) {
     sim::BroadTrial t;
-    if (sim::read_broad(p, t)) trials.push_back(std::move(t));
+    if (!sim::read_broad(p, t)) continue;
+    if (fold == 0 || sim::broad_fold(t.name) == fold) trials.push_back(std::move(t));
   }
   if (trials.empty()) {
     std::fprintf(stderr, "no BROAD trials in %s\n", sim::broad_dir().string().c_str());
     return 1;
   }
-  for (const auto& fn : filters) {
-    std::printf("filter %s: RMSE deg total / heading / inclination\n", fn.c_str());
-    double mt = 0, mh = 0, mi = 0;
-    for (const auto& t : trials) {
-      auto f = AnyFilter::make(fn, cfg);
-      if (!f) {
-        std::fprintf(stderr, "unknown filter %s\n", fn.c_str());
-        return 2;
-      }
-      const auto e = sim::run_broad(*f, t);
-      std::printf("  %-44s %7.2f %7.2f %7.2f\n", t.name.c_str(), e.total_deg, e.heading_deg,
-                  e.inclination_deg);
-      mt += e.total_deg;
-      mh += e.heading_deg;
-      mi += e.inclination_deg;
-    }
-    const double n = static_cast<double>(trials.size());
-    std::printf("  %-44s %7.3f %7.3f %7.3f\n", "MEAN", mt / n, mh / n, mi / n);
+  if (cv) return run_cv(filters.front(), grid, cfg, trials);
+  if (!grid.empty()) {
+    std::fprintf(stderr, "lists of values need `cv`\n");
+    return 2;
   }
-  return 0;
+  if (!dump_dir.empty()) {
+    for (const auto& fn : filters) dump(dump_dir, fn, cfg, trials);
+  }
+  return run_plain(filters, cfg, trials);
 }

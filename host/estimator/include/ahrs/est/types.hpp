@@ -44,13 +44,31 @@ struct Flags {
 struct Counters {
   std::uint64_t samples = 0;             ///< update() calls
   std::uint64_t rejected_nonfinite = 0;  ///< samples with NaN/inf accel or gyro: state unchanged
+  std::uint64_t rejected_range = 0;      ///< samples with finite but physically impossible accel
+                                         ///< or gyro values (SampleBounds): state unchanged
   std::uint64_t rejected_time = 0;       ///< samples with dt <= 0 (or non-finite t): ignored
+  std::uint64_t rejected_init = 0;       ///< samples that could not initialise the attitude (the
+                                         ///< accelerometer norm below half of gravity: no "down")
   std::uint64_t reinitialisations = 0;   ///< initialisations, the first one included
   std::uint64_t gaps = 0;                ///< gaps longer than max_gap_s (each re-initialises)
-  std::uint64_t mag_ignored = 0;         ///< samples whose magnetometer was invalid/non-finite
-  std::uint64_t accel_rejected = 0;      ///< samples whose accelerometer was not used
-  std::uint64_t mag_rejected = 0;        ///< samples whose magnetometer was not used (disturbed)
-  std::uint64_t gated = 0;               ///< measurement updates refused by the innovation gate
+  std::uint64_t state_resets = 0;        ///< the state became non-finite and was re-initialised
+  std::uint64_t mag_ignored = 0;         ///< samples whose magnetometer was invalid, non-finite or
+                                         ///< beyond SampleBounds (6-axis sample)
+  std::uint64_t accel_rejected = 0;      ///< measurement windows whose accelerometer was not used
+  std::uint64_t mag_rejected = 0;        ///< windows whose magnetometer was not used (disturbed)
+  std::uint64_t gated = 0;               ///< measurement updates softened by the innovation gate
+};
+
+/// Physical bounds of a sample, per axis (absolute value). A finite value beyond them cannot come
+/// from a working sensor on a vehicle (a bit error, a unit mix-up, a corrupt file): the sample is
+/// rejected and counted (accelerometer, gyro) or used as 6-axis (magnetometer).
+struct SampleBounds {
+  /// 100 rad/s = 5730 deg/s, beyond the widest MEMS gyro ranges (4000 deg/s).
+  static constexpr double kGyroRadps = 100.0;
+  /// 2000 m/s^2 = 204 g, beyond the widest MEMS accelerometer ranges (200 g).
+  static constexpr double kAccelMps2 = 2000.0;
+  /// 1e7 in the file's unit: 10 mT (a magnet on the sensor) even in nT, absurd in gauss or uT.
+  static constexpr double kMag = 1e7;
 };
 
 /// The filter output after a sample.
@@ -86,26 +104,32 @@ struct FilterConfig {
   double paper_yaw_std_rad = 0.10;         ///< std dev of magnetometer yaw
   double paper_singular_cos = 0.2;  ///< |cos(pitch)| below this: roll and yaw rows are dropped
 
-  // ---- default filter ("mekf")
-  double gyro_scale_noise = 0.001;  ///< gyro scale/misalignment error as process noise (relative,
-                                    ///< per sqrt(s)): the tilt variance grows by (this |w|)^2 dt
+  // ---- default filter ("mekf"); docs/estimator.md says how each default was chosen
+  bool gyro_noise_learning = true;  ///< measure the gyro white noise at rest (gyro_noise_radps_rthz
+                                    ///< is the value until 300 rest samples were seen)
+  double gyro_scale_noise = 0.006;  ///< gyro error proportional to the rate (scale factor,
+                                    ///< misalignment) as process noise, relative, per sqrt(s):
+                                    ///< the attitude variance grows by C diag(s^2 w^2 dt) C^T
   double gyro_bias_rw_radps2_rthz = 5e-6;  ///< bias random walk, rad/s^2/sqrt(Hz)
   double gyro_bias_init_std_radps = 0.02;  ///< initial bias uncertainty (1 sigma), rad/s
-  double accel_bias_gain = 0.1;    ///< scale of the accelerometer update's gain on the bias (the
-                                   ///< low-passed measurement lags; a full gain oscillates)
   double accel_std_mps2 = 0.0707;  ///< noise of the low-passed NED specific force per update,
-                                   ///< m/s^2 (0.1 at 0.01 s scaled by sqrt(0.01 / update_period_s):
-                                   ///< the same information per second)
+                                   ///< m/s^2
   double accel_lp_tau_s = 2.2;  ///< time constant of the NED-frame accelerometer low-pass, s (the
-                                ///< mean of a bounded motion's acceleration is zero; BROAD:
-                                ///< 2.0 -> 2.2 s lowers all three RMSEs, flat from 2.1 to 2.3)
-  double mag_heading_std_rad = 0.4;    ///< heading measurement noise from the magnetometer, rad
-  double accel_reject_mps2 = 2.0;      ///< | |f| - g | above this: accelerometer not used
-  double gate_sigma = 5.0;             ///< Mahalanobis gate (sqrt of chi^2), in sigmas
-  double mag_norm_tol = 0.1;           ///< relative field-norm deviation tolerated
-  double mag_dip_tol_rad = 0.175;      ///< dip deviation tolerated (10 deg)
-  double mag_reject_timeout_s = 60;    ///< after this long disturbed, accept a new steady field
-  double mag_new_time_s = 20;          ///< a new field must be steady this long to be accepted
+                                ///< mean of a bounded motion's acceleration is zero)
+  double mag_heading_std_rad = 0.8;  ///< heading noise of the magnetometer per update in motion,
+                                     ///< rad (place-to-place field errors included)
+  double mag_heading_rest_std_rad = 0.4;  ///< the same at rest, rad
+  double mag_delay_tau_s = 300.0;         ///< memory of the magnetometer-delay fit, s
+  double accel_reject_mps2 = 2.0;         ///< | |f| - g | above this: accelerometer not used
+  double gate_sigma = 5.0;                ///< Mahalanobis gate (sqrt of chi^2), in sigmas
+  double mag_norm_tol = 0.1;              ///< relative field-norm deviation tolerated
+  double mag_dip_tol_rad = 0.175;         ///< dip deviation tolerated (10 deg)
+  double mag_reject_timeout_s = 60;       ///< after this long disturbed, the field is used anyway,
+                                          ///< with 4 times the measurement variance
+  double mag_new_turn_rad = 6.2832;       ///< a new field must stay consistent through this much
+                                          ///< rotation (one turn) to replace the reference
+  double mag_min_clean_s = 0.5;        ///< after a disturbance the field must match the reference
+                                       ///< this long before it is used again
   double mag_ref_tau_s = 30;           ///< time constant of the slow reference (norm, dip) tracking
   double update_period_s = 0.02;       ///< measurement updates run at this period (samples between
                                        ///< are averaged in the NED frame); 0: every sample
@@ -123,7 +147,7 @@ struct FilterConfig {
   double rest_bias_std_radps = 0.002;  ///< noise of the "rate is zero" bias measurement at rest
   bool mag_enabled = true;      ///< false: 6-axis operation even when a magnetometer is given
   bool bias_estimation = true;  ///< false: bias state frozen at zero
-  bool rest_detection = true;   ///< rest detection boosts bias learning
+  bool rest_detection = true;   ///< rest detection (bias at rest, noise measurement)
 };
 
 }  // namespace ahrs::est
