@@ -4,15 +4,16 @@
 // Input format: ahrs/eval/imu_csv.hpp. Output columns: ahrs/eval/runner.hpp (AttitudeCsvWriter).
 // Exit codes: 0 ok; 1 bad or unreadable input file (message names FILE:LINE); 2 bad argument
 // value; 3 output cannot be written; CLI11's own codes (>100) for malformed command lines.
+#include <algorithm>
 #include <cstdio>
 #include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "ahrs/est/filters.hpp"
-#include "ahrs/eval/imu_csv.hpp"
+#include "ahrs/est/any_filter.hpp"
 #include "ahrs/eval/runner.hpp"
+#include "ahrs/eval/imu_csv.hpp"
 #include "commands.hpp"
 
 namespace ahrs::app {
@@ -32,6 +33,47 @@ struct EstimateOptions {
   throw CLI::RuntimeError(code);
 }
 
+/// The valid --filter names, for messages and help.
+std::string filter_list() {
+  std::string names;
+  for (std::string_view n : eval::filter_names()) {
+    names += names.empty() ? "" : ", ";
+    names += n;
+  }
+  return names;
+}
+
+/// Reads every row; false (after `on_error`) when the input turns out bad.
+template <typename OnRow>
+void read_rows(eval::ImuCsvReader& reader, eval::AttitudeCsvWriter& writer, const std::string& out,
+               OnRow&& on_row) {
+  eval::ImuCsvRow row;
+  while (true) {
+    Result<bool> got = reader.next(row);
+    if (!got) {
+      (void)writer.close();
+      if (out != "-") std::remove(out.c_str());  // no half-written output for a bad input
+      fail(1, reader.error());
+    }
+    if (!*got) return;
+    on_row(row);
+  }
+}
+
+void print_summary(const EstimateOptions& o, const eval::ImuCsvReader& reader,
+                   const eval::RunStats& s, const est::Counters& c) {
+  if (o.quiet) return;
+  std::fprintf(stderr,
+               "ahrs estimate: %s: %zu rows (%s) -> %s, filter %s, frame %s; %zu non-finite "
+               "rows skipped, %zu rejected by the filter (%llu out of physical range), %zu "
+               "without magnetometer; %llu re-initialisations, %llu gaps\n",
+               o.imu_csv.c_str(), s.rows, reader.file_has_mag() ? "9-axis" : "6-axis",
+               o.out == "-" ? "stdout" : o.out.c_str(), o.filter.c_str(), o.frame.c_str(),
+               s.skipped_rows, s.rejected_rows, static_cast<unsigned long long>(c.rejected_range),
+               s.mag_missing_rows, static_cast<unsigned long long>(c.reinitialisations),
+               static_cast<unsigned long long>(c.gaps));
+}
+
 void run_estimate(const EstimateOptions& o) {
   eval::NavFrame frame{};
   if (!eval::parse_nav_frame(o.frame, frame)) {
@@ -39,14 +81,9 @@ void run_estimate(const EstimateOptions& o) {
   }
   est::FilterConfig cfg;
   cfg.declination_rad = o.declination_deg * std::numbers::pi / 180.0;
-  std::optional<est::AnyFilter> filter = est::AnyFilter::make(o.filter, cfg);
-  if (!filter) {
-    std::string names;
-    for (std::string_view n : est::AnyFilter::names()) {
-      names += names.empty() ? "" : ", ";
-      names += n;
-    }
-    fail(2, "--filter: unknown filter '" + o.filter + "' (valid: " + names + ")");
+  const auto names = eval::filter_names();
+  if (std::find(names.begin(), names.end(), o.filter) == names.end()) {
+    fail(2, "--filter: unknown filter '" + o.filter + "' (valid: " + filter_list() + ")");
   }
 
   eval::ImuCsvReader reader;
@@ -54,35 +91,24 @@ void run_estimate(const EstimateOptions& o) {
   // Open the output only once the input header is good, so a bad input leaves no file behind.
   eval::AttitudeCsvWriter writer;
   if (!writer.open(o.out).ok()) fail(3, writer.error());
+  const auto write = [&](const eval::AttitudeRow& r) {
+    if (!writer.write(r).ok()) fail(3, writer.error());
+  };
 
-  eval::FilterRunner runner(std::move(*filter), frame);
-  eval::ImuCsvRow row;
-  while (true) {
-    Result<bool> got = reader.next(row);
-    if (!got) {
-      (void)writer.close();
-      if (o.out != "-") std::remove(o.out.c_str());  // no half-written output for a bad input
-      fail(1, reader.error());
-    }
-    if (!*got) break;
-    if (!writer.write(runner.step(row)).ok()) fail(3, writer.error());
+  if (eval::is_offline(o.filter)) {
+    // The smoother needs the whole file before its first output row.
+    eval::SmootherRunner runner(cfg, frame);
+    read_rows(reader, writer, o.out, [&](const eval::ImuCsvRow& row) { runner.add(row); });
+    runner.finish();
+    for (std::size_t i = 0; i < runner.rows(); ++i) write(runner.row(i));
+    if (!writer.close().ok()) fail(3, writer.error());
+    print_summary(o, reader, runner.stats(), runner.counters());
+    return;
   }
+  eval::FilterRunner runner(*est::AnyFilter::make(o.filter, cfg), frame);
+  read_rows(reader, writer, o.out, [&](const eval::ImuCsvRow& row) { write(runner.step(row)); });
   if (!writer.close().ok()) fail(3, writer.error());
-
-  if (!o.quiet) {
-    const eval::RunStats& s = runner.stats();
-    const est::Counters& c = runner.filter().counters();
-    std::fprintf(stderr,
-                 "ahrs estimate: %s: %zu rows (%s) -> %s, filter %s, frame %s; %zu non-finite "
-                 "rows skipped, %zu rejected by the filter, %zu without magnetometer; "
-                 "%llu re-initialisations, %llu gaps\n",
-                 o.imu_csv.c_str(), s.rows, reader.file_has_mag() ? "9-axis" : "6-axis",
-                 o.out == "-" ? "stdout" : o.out.c_str(),
-                 std::string(runner.filter().name()).c_str(), o.frame.c_str(), s.skipped_rows,
-                 s.rejected_rows, s.mag_missing_rows,
-                 static_cast<unsigned long long>(c.reinitialisations),
-                 static_cast<unsigned long long>(c.gaps));
-  }
+  print_summary(o, reader, runner.stats(), runner.filter().counters());
 }
 
 }  // namespace
@@ -95,9 +121,10 @@ void add_estimate_command(CLI::App& app) {
       "mz; .csv.gz accepted) and write one attitude row per input row");
   cmd->add_option("--imu-csv", opts->imu_csv, "Input IMU CSV file (.csv or .csv.gz)")->required();
   std::string filter_help = "Filter: ";
-  for (std::string_view n : est::AnyFilter::names()) {
+  for (std::string_view n : eval::filter_names()) {
     filter_help += std::string(n) + (n == est::AnyFilter::kDefaultName ? " (default) " : " ");
   }
+  filter_help += "(mekf-smooth: offline forward-backward smoother, reads the whole file first)";
   cmd->add_option("--filter", opts->filter, filter_help);
   cmd->add_option("--frame", opts->frame,
                   "Navigation frame of the output quaternion and angles: ned (default) or enu");

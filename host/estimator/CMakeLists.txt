@@ -5,6 +5,7 @@ add_library(ahrs_estimator STATIC
   src/gyro.cpp
   src/paper.cpp
   src/mekf.cpp
+  src/mekf_smoother.cpp
   src/butterworth.cpp)
 target_include_directories(ahrs_estimator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ahrs_estimator PUBLIC Eigen3::Eigen ahrs_common PRIVATE ahrs_warnings)

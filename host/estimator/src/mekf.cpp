@@ -245,7 +245,9 @@ void MekfFilter::measurement_update(double t) {
   if (n_m_ > 0) {
     const Eigen::Vector3d a = sum_m_n_ / n_m_, u = sum_u_n_ / n_m_;
     update_mag(a - mag_delay_s_ * u, t);
-    if (est_.flags.mag_used && !est_.flags.mag_disturbed) learn_mag_delay(a, u, t);
+    if (cfg_.mag_delay_learning && est_.flags.mag_used && !est_.flags.mag_disturbed) {
+      learn_mag_delay(a, u, t);
+    }
   }
   if (cfg_.bias_estimation && est_.flags.at_rest) update_rest();
   // Sequential updates: each one's innovation is taken relative to the corrections before it

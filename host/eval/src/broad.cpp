@@ -7,7 +7,7 @@
 #include <optional>
 #include <system_error>
 
-#include "ahrs/est/filters.hpp"
+#include "ahrs/est/any_filter.hpp"
 #include "ahrs/eval/runner.hpp"
 
 namespace ahrs::eval {
@@ -66,28 +66,52 @@ Status load_broad_trial(const std::string& path, BroadTrial& out, std::string& e
   return read_imu_csv(path, out.data, error, {"qw", "qx", "qy", "qz", "valid"});
 }
 
-Status score_trial(const BroadTrial& trial, std::string_view filter_name,
-                   const est::FilterConfig& cfg, TrialScore& out) {
-  std::optional<est::AnyFilter> filter = est::AnyFilter::make(filter_name, cfg);
-  if (!filter) return StatusCode::kNotFound;
-  FilterRunner runner(std::move(*filter), NavFrame::kEnu);
+namespace {
+
+/// BROAD's truth of a row, when it counts (valid = 1 and a finite, non-degenerate quaternion).
+bool truth_of(const ImuCsvRow& row, Eigen::Quaterniond& gt) {
+  const auto& x = row.extra;
+  gt = Eigen::Quaterniond(x[BroadTrial::kGtW], x[BroadTrial::kGtX], x[BroadTrial::kGtY],
+                          x[BroadTrial::kGtZ]);
+  return x[BroadTrial::kValid] == 1.0 && gt.coeffs().allFinite() && gt.norm() > 0.5;
+}
+
+/// Scores the output rows `row_of(i)` of a trial.
+template <typename RowOf>
+void score_rows(const BroadTrial& trial, RowOf&& row_of, TrialScore& out) {
   RmseAccumulator acc;
-  out = {};
-  out.trial = trial.name;
-  out.filter = std::string(filter_name);
-  for (const ImuCsvRow& row : trial.data.rows) {
-    const AttitudeRow& a = runner.step(row);
-    const auto& x = row.extra;
-    const Eigen::Quaterniond gt(x[BroadTrial::kGtW], x[BroadTrial::kGtX], x[BroadTrial::kGtY],
-                                x[BroadTrial::kGtZ]);
-    const bool gt_ok = std::isfinite(gt.w()) && std::isfinite(gt.x()) && std::isfinite(gt.y()) &&
-                       std::isfinite(gt.z()) && gt.norm() > 0.5;
-    if (x[BroadTrial::kValid] != 1.0 || !gt_ok) continue;
+  for (std::size_t i = 0; i < trial.data.rows.size(); ++i) {
+    const AttitudeRow& a = row_of(i);
+    Eigen::Quaterniond gt;
+    if (!truth_of(trial.data.rows[i], gt)) continue;
     ++out.valid_rows;
     if (!a.valid || !acc.add(attitude_error(a.q, gt))) ++out.missing_est;
   }
-  out.rows = runner.stats().rows;
+  out.rows = trial.data.rows.size();
   out.rmse = acc.result();
+}
+
+}  // namespace
+
+Status score_trial(const BroadTrial& trial, std::string_view filter_name,
+                   const est::FilterConfig& cfg, TrialScore& out) {
+  out = {};
+  out.trial = trial.name;
+  out.filter = std::string(filter_name);
+  if (is_offline(filter_name)) {
+    SmootherRunner runner(cfg, NavFrame::kEnu);
+    for (const ImuCsvRow& row : trial.data.rows) runner.add(row);
+    runner.finish();
+    score_rows(
+        trial, [&](std::size_t i) -> const AttitudeRow& { return runner.row(i); }, out);
+    return Status::Ok();
+  }
+  std::optional<est::AnyFilter> filter = est::AnyFilter::make(filter_name, cfg);
+  if (!filter) return StatusCode::kNotFound;
+  FilterRunner runner(std::move(*filter), NavFrame::kEnu);
+  score_rows(
+      trial, [&](std::size_t i) -> const AttitudeRow& { return runner.step(trial.data.rows[i]); },
+      out);
   return Status::Ok();
 }
 

@@ -95,6 +95,10 @@ std::vector<sim::BroadErrors> score(const std::string& filter, const FilterConfi
                                     const Trials& trials) {
   std::vector<sim::BroadErrors> out;
   for (const auto& t : trials) {
+    if (filter == MekfSmoother::kName) {
+      out.push_back(sim::run_broad_smoother(cfg, t));
+      continue;
+    }
     auto f = AnyFilter::make(filter, cfg);
     if (!f) return {};
     out.push_back(sim::run_broad(*f, t));

@@ -119,15 +119,16 @@ struct FilterConfig {
   double mag_heading_std_rad = 0.8;  ///< heading noise of the magnetometer per update in motion,
                                      ///< rad (place-to-place field errors included)
   double mag_heading_rest_std_rad = 0.4;  ///< the same at rest, rad
-  double mag_delay_tau_s = 300.0;         ///< memory of the magnetometer-delay fit, s
-  double accel_reject_mps2 = 2.0;         ///< | |f| - g | above this: accelerometer not used
-  double gate_sigma = 5.0;                ///< Mahalanobis gate (sqrt of chi^2), in sigmas
-  double mag_norm_tol = 0.1;              ///< relative field-norm deviation tolerated
-  double mag_dip_tol_rad = 0.175;         ///< dip deviation tolerated (10 deg)
-  double mag_reject_timeout_s = 60;       ///< after this long disturbed, the field is used anyway,
-                                          ///< with 4 times the measurement variance
-  double mag_new_turn_rad = 6.2832;       ///< a new field must stay consistent through this much
-                                          ///< rotation (one turn) to replace the reference
+  bool mag_delay_learning = true;      ///< learn the magnetometer's delay behind the gyro in motion
+  double mag_delay_tau_s = 300.0;      ///< memory of the magnetometer-delay fit, s
+  double accel_reject_mps2 = 2.0;      ///< | |f| - g | above this: accelerometer not used
+  double gate_sigma = 5.0;             ///< Mahalanobis gate (sqrt of chi^2), in sigmas
+  double mag_norm_tol = 0.1;           ///< relative field-norm deviation tolerated
+  double mag_dip_tol_rad = 0.175;      ///< dip deviation tolerated (10 deg)
+  double mag_reject_timeout_s = 60;    ///< after this long disturbed, the field is used anyway,
+                                       ///< with 4 times the measurement variance
+  double mag_new_turn_rad = 6.2832;    ///< a new field must stay consistent through this much
+                                       ///< rotation (one turn) to replace the reference
   double mag_min_clean_s = 0.5;        ///< after a disturbance the field must match the reference
                                        ///< this long before it is used again
   double mag_ref_tau_s = 30;           ///< time constant of the slow reference (norm, dip) tracking

@@ -51,8 +51,8 @@ struct TrialScore {
   std::size_t rows = 0;         ///< all rows
 };
 
-/// Runs filter `filter_name` (NED internally, converted to ENU) over `trial` and scores it.
-/// Non-ok for an unknown filter name.
+/// Runs filter `filter_name` (any of filter_names(), runner.hpp; NED internally, converted to
+/// ENU) over `trial` and scores it. Non-ok for an unknown filter name.
 Status score_trial(const BroadTrial& trial, std::string_view filter_name,
                    const est::FilterConfig& cfg, TrialScore& out);
 

@@ -11,11 +11,15 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <cstdio>
+#include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
-#include "ahrs/est/filters.hpp"
+#include "ahrs/est/any_filter.hpp"
+#include "ahrs/est/mekf_smoother.hpp"
 #include "ahrs/eval/imu_csv.hpp"
 
 namespace ahrs::eval {
@@ -46,7 +50,16 @@ struct RunStats {
   std::size_t mag_missing_rows = 0;  ///< fed as 6-axis because the mag fields were not finite
 };
 
-/// Feeds rows one at a time to a filter and produces the output row for each.
+/// The sample a finite row feeds to a filter (a row without finite magnetometer fields as a
+/// 6-axis sample).
+est::ImuSample to_sample(const ImuCsvRow& in);
+
+/// Fills the attitude fields of `out` from a filter estimate: q in `frame` with w >= 0, Euler
+/// angles of it in degrees with yaw and roll in (-180, 180], bias, attitude std, flags; `valid`.
+/// Estimate::q_nb is unit (every filter normalises it), so nothing is normalised here.
+void fill_row(const est::Estimate& e, NavFrame frame, AttitudeRow& out);
+
+/// Feeds rows one at a time to a causal filter and produces the output row for each.
 class FilterRunner {
  public:
   FilterRunner(est::AnyFilter filter, NavFrame frame) : filter_(std::move(filter)), frame_(frame) {}
@@ -58,16 +71,51 @@ class FilterRunner {
   [[nodiscard]] const est::AnyFilter& filter() const { return filter_; }
 
  private:
-  void refresh_from_estimate();
   est::AnyFilter filter_;
   NavFrame frame_;
   AttitudeRow out_;
   RunStats stats_;
 };
 
+/// The offline smoother (`mekf-smooth`) over a whole file: add() every row, finish(), then row(i)
+/// in order. The same output rules as FilterRunner (non-finite rows are not fed and carry the
+/// previous estimate with used = 0). Memory: est::MekfSmoother::kBytesPerSample per fed row plus
+/// kBytesPerRow per row.
+class SmootherRunner {
+ public:
+  static constexpr std::size_t kBytesPerRow = sizeof(double) + sizeof(std::uint32_t);
+
+  SmootherRunner(const est::FilterConfig& cfg, NavFrame frame) : smoother_(cfg), frame_(frame) {}
+
+  void add(const ImuCsvRow& in);
+  /// The backward pass; call once after the last add().
+  void finish() { smoother_.smooth(); }
+  [[nodiscard]] std::size_t rows() const { return t_s_.size(); }
+  /// The output row for the i-th row added (i in order; valid until the next call).
+  const AttitudeRow& row(std::size_t i);
+
+  [[nodiscard]] const RunStats& stats() const { return stats_; }
+  [[nodiscard]] const est::Counters& counters() const { return smoother_.counters(); }
+
+ private:
+  static constexpr std::uint32_t kNotFed = 0xFFFFFFFFu;
+  est::MekfSmoother smoother_;
+  NavFrame frame_;
+  std::vector<double> t_s_;         // each row's t
+  std::vector<std::uint32_t> fed_;  // each row's index in the smoother, kNotFed if not fed
+  AttitudeRow out_;
+  RunStats stats_;
+};
+
+/// Names `ahrs estimate` and `ahrs eval` accept: every AnyFilter name, then "mekf-smooth".
+std::span<const std::string_view> filter_names();
+/// True for the offline smoother's name.
+bool is_offline(std::string_view filter_name);
+
 /// The output CSV of `ahrs estimate`. Columns (header line first):
 ///   t, qw, qx, qy, qz               q sensor -> nav frame (scalar first, Hamilton, w >= 0)
-///   roll, pitch, yaw                ZYX Euler angles of q, degrees, yaw in (-180, 180]
+///   roll, pitch, yaw                ZYX Euler angles of q, degrees, roll and yaw in (-180, 180]
+///                                   (a value that rounds to -180 is written 180)
 ///   gyro_bias_x, _y, _z             estimated gyro bias, sensor frame, rad/s (0 for paper, gyro)
 ///   attitude_std_deg                sqrt(trace(attitude covariance)), degrees
 ///   initialised, at_rest, mag_disturbed, accel_rejected, gated    filter flags, 0/1
