@@ -1,9 +1,9 @@
 // `mekf-smooth`: forward-backward (two-filter) smoother, see mekf_smoother.hpp.
-#include "ahrs/estimator/mekf_smoother.hpp"
+#include "ahrs/est/mekf_smoother.hpp"
 
 #include <cmath>
 
-#include "ahrs/estimator/frames.hpp"
+#include "ahrs/est/frames.hpp"
 
 namespace ahrs::est {
 

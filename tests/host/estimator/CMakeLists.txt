@@ -1,7 +1,9 @@
-# Estimator tests: sensor-simulator scenarios, Jacobian check, robustness, BROAD replay.
+# Estimator tests: sensor-simulator scenarios (the held-out failure classes among them), Jacobian
+# check, robustness, BROAD replay.
 find_package(ZLIB REQUIRED)
 ahrs_add_gtest(test_estimator
   SOURCES test_frames.cpp test_scenarios.cpp test_paper.cpp test_robustness.cpp
+          test_failure_classes.cpp
   LIBS ahrs_estimator)
 ahrs_add_gtest(test_estimator_broad
   SOURCES test_broad.cpp

@@ -59,8 +59,13 @@ TEST(BadInput, GivenNonIncreasingOrNanTime_ThenSampleIgnoredAndCounted) {
 }
 
 TEST(BadInput, GivenNanOrZeroOrInvalidMagnetometer_ThenSixAxisSampleAndTiltKept) {
-  for (const char* name : {"mekf", "paper"}) {
+  // A horizontal gyro bias (0.3 deg/s) that only the accelerometer holds: 9 deg of tilt in 30 s
+  // for the gyro alone.
+  for (const char* name : {"mekf", "paper", "gyro"}) {
     SensorSim sim;
+    sim.gyro_bias = [](double) -> Eigen::Vector3d {
+      return Eigen::Vector3d(0.3, -0.3, 0.0) * kDeg;
+    };
     AnyFilter f = make_filter(name);
     const auto traj = still(quat_from_euler_zyx({4 * kDeg, -6 * kDeg, 70 * kDeg}));
     int i = 0;
@@ -79,20 +84,36 @@ TEST(BadInput, GivenNanOrZeroOrInvalidMagnetometer_ThenSixAxisSampleAndTiltKept)
       return true;
     });
     EXPECT_TRUE(r.finite) << name;
-    EXPECT_LT(r.max_tilt_rad, 1.0 * kDeg) << name;
     EXPECT_GT(f.counters().mag_ignored, 2900u) << name;
+    if (std::string(name) == "gyro") {
+      EXPECT_GT(r.max_tilt_rad, 5.0 * kDeg);
+    } else {
+      EXPECT_LT(r.max_tilt_rad, (std::string(name) == "paper" ? 1.5 : 1.0) * kDeg) << name;
+    }
   }
 }
 
 TEST(BadInput, GivenNoMagnetometerFromTheStart_ThenYawStartsAtZeroAndTiltIsRight) {
-  SensorSim sim;
-  AnyFilter f = make_filter("mekf");
-  const auto traj = still(quat_from_euler_zyx({10 * kDeg, 5 * kDeg, 0}));
-  const RunStats r = run(f, sim, traj, 20.0, 5.0, [](ImuSample& s) {
-    s.mag_valid = false;
-    return true;
-  });
-  EXPECT_LT(r.max_err_rad, 1.0 * kDeg);  // truth has yaw 0
+  // With a gyro bias of 0.3 deg/s on every axis, which the rest detection learns (the gyro alone
+  // is 7 deg off after 20 s).
+  for (const char* name : {"mekf", "gyro"}) {
+    SensorSim sim;
+    sim.gyro_bias = [](double) -> Eigen::Vector3d {
+      return Eigen::Vector3d(0.3, -0.3, 0.3) * kDeg;
+    };
+    AnyFilter f = make_filter(name);
+    const auto traj = still(quat_from_euler_zyx({10 * kDeg, 5 * kDeg, 0}));
+    const RunStats r = run(f, sim, traj, 20.0, 5.0, [](ImuSample& s) {
+      s.mag_valid = false;
+      return true;
+    });
+    if (std::string(name) == "gyro") {
+      EXPECT_GT(r.max_err_rad, 5.0 * kDeg);
+    } else {
+      EXPECT_LT(r.max_err_rad, 1.0 * kDeg);  // truth has yaw 0
+      EXPECT_TRUE(r.last.flags.at_rest);
+    }
+  }
 }
 
 TEST(LostSamples, GivenThirtyPercentDroppedSamples_ThenAccuracyIsKept) {
@@ -144,5 +165,74 @@ TEST(Reset, GivenRunningFilter_ThenResetReturnsToUninitialised) {
     EXPECT_EQ(f.counters().samples, 0u) << name;
     f.update(sim.sample(still(Eigen::Quaterniond::Identity()), 0.0));
     EXPECT_TRUE(f.estimate().flags.reinitialised) << name;
+  }
+}
+
+TEST(BadInput, GivenAbsurdFiniteValues_ThenRejectedCountedAndStateStaysFinite) {
+  // A bit error or a unit mix-up: finite but physically impossible values (SampleBounds).
+  for (const char* name : kAll) {
+    SensorSim sim;
+    AnyFilter f = make_filter(name);
+    const auto traj = constant_rate(Eigen::Quaterniond::Identity(), {0, 0, 0.2});
+    run(f, sim, traj, 5.0, 0.0);
+    const Estimate before = f.estimate();
+    ImuSample bad = sim.sample(traj, 5.01);
+    bad.gyro_radps.x() = 1e155;  // the repro of issue 9: one such row poisoned every later one
+    EXPECT_TRUE(f.update(bad).flags.sample_rejected) << name;
+    EXPECT_EQ(f.estimate().q_nb.coeffs(), before.q_nb.coeffs()) << name;
+    bad = sim.sample(traj, 5.02);
+    bad.accel_mps2.z() = -1e30;
+    EXPECT_TRUE(f.update(bad).flags.sample_rejected) << name;
+    bad = sim.sample(traj, 5.03);
+    bad.gyro_radps.z() = -(SampleBounds::kGyroRadps * 1.01);
+    EXPECT_TRUE(f.update(bad).flags.sample_rejected) << name;
+    EXPECT_EQ(f.counters().rejected_range, 3u) << name;
+    EXPECT_EQ(f.counters().rejected_nonfinite, 0u) << name;
+    // A magnetometer beyond its bound is a 6-axis sample, not a rejected one.
+    bad = sim.sample(traj, 5.04);
+    bad.mag.y() = 1e300;
+    const std::uint64_t ignored = f.counters().mag_ignored;
+    EXPECT_FALSE(f.update(bad).flags.sample_rejected) << name;
+    EXPECT_EQ(f.counters().mag_ignored, ignored + 1) << name;
+    const RunStats r = run(f, sim, [&](double t) { return traj(t + 5.05); }, 5.0, 0.0);
+    EXPECT_TRUE(r.finite && r.unit) << name;
+    EXPECT_LT(angle_between(f.estimate().q_nb, traj(10.05).q_nb), 3.0 * kDeg) << name;
+  }
+}
+
+TEST(BadInput, GivenAllZeroAccelerometer_ThenNotAcceptedForInitialisation) {
+  for (const char* name : kAll) {
+    SensorSim sim;
+    AnyFilter f = make_filter(name);
+    const auto traj = still(quat_from_euler_zyx({10 * kDeg, -20 * kDeg, 60 * kDeg}));
+    for (int i = 0; i < 5; ++i) {
+      ImuSample s = sim.sample(traj, 0.01 * i);
+      s.accel_mps2.setZero();  // a stuck or unpowered accelerometer: no "down"
+      const Estimate& e = f.update(s);
+      EXPECT_FALSE(e.flags.initialised) << name;
+      EXPECT_TRUE(e.flags.sample_rejected) << name;
+    }
+    EXPECT_EQ(f.counters().rejected_init, 5u) << name;
+    EXPECT_EQ(f.counters().reinitialisations, 0u) << name;
+    const Estimate& e = f.update(sim.sample(traj, 0.05));
+    EXPECT_TRUE(e.flags.initialised && e.flags.reinitialised) << name;
+    EXPECT_LT(angle_between(e.q_nb, traj(0.05).q_nb), 3.0 * kDeg) << name;
+  }
+}
+
+TEST(BadInput, GivenAStateThatOverflows_ThenReinitialisedCountedAndNeverNonFinite) {
+  // A process noise of 1e200 overflows every covariance to infinity within a few updates: the
+  // filters must notice, re-initialise and count it rather than emit NaN.
+  for (const char* name : kAll) {
+    FilterConfig cfg;
+    cfg.gyro_noise_radps_rthz = 1e200;
+    cfg.gyro_noise_learning = false;
+    SensorSim sim;
+    AnyFilter f = make_filter(name, cfg);
+    const RunStats r = run(f, sim, constant_rate(Eigen::Quaterniond::Identity(), {0.1, 0, 0.2}),
+                           5.0, 0.0);
+    EXPECT_TRUE(r.finite && r.unit) << name;
+    EXPECT_TRUE(f.estimate().attitude_cov_rad2.allFinite()) << name;
+    EXPECT_GT(f.counters().state_resets, 0u) << name;
   }
 }

@@ -99,12 +99,19 @@ TEST(YawWrap, GivenYawCrossingPlusMinus180_ThenHeadingStaysCorrect) {
     const double yaw = 180 * kDeg + 25 * kDeg * std::sin(2 * kPi * t / 20.0);
     return Truth{quat_from_euler_zyx({3 * kDeg, -2 * kDeg, yaw}), Eigen::Vector3d::Zero()};
   };
-  for (const char* name : {"mekf", "paper"}) {
+  // A gyro bias of 0.4 deg/s about the vertical: only the magnetometer keeps the heading (the
+  // gyro alone drifts by 24 deg in the minute).
+  for (const char* name : {"mekf", "paper", "gyro"}) {
     SensorSim sim;
+    sim.gyro_bias = [](double) -> Eigen::Vector3d { return Eigen::Vector3d(0, 0, 0.4) * kDeg; };
     AnyFilter f = make_filter(name);
     const RunStats r = run(f, sim, traj, 60.0, 5.0);
     EXPECT_TRUE(r.yaw_in_range && r.finite) << name;
-    EXPECT_LT(r.max_heading_rad, 3.0 * kDeg) << name;
+    if (std::string(name) == "gyro") {
+      EXPECT_GT(r.max_heading_rad, 10.0 * kDeg);
+    } else {
+      EXPECT_LT(r.max_heading_rad, 3.0 * kDeg) << name;
+    }
   }
 }
 
@@ -181,11 +188,22 @@ TEST(AccelPulses, GivenHorizontalAccelerationPulses_ThenMekfTiltStaysSmall) {
     const double a = t < 3.0 ? 0.0 : (ph < 0.5 ? 4.0 : (ph >= 2.0 && ph < 2.5 ? -4.0 : 0.0));
     return Truth{quat_from_euler_zyx({0, 0, 30 * kDeg}), Eigen::Vector3d(a, 0, 0)};
   };
-  SensorSim sim;
-  AnyFilter f = make_filter("mekf");
-  const RunStats r = run(f, sim, traj, 60.0, 5.0);
-  EXPECT_LT(r.max_tilt_rad, 3.5 * kDeg);
-  EXPECT_LT(r.max_heading_rad, 2.0 * kDeg);  // the accelerometer never moves heading
+  // A horizontal gyro bias (0.4 deg/s) that only the accelerometer can hold: the gyro alone
+  // tilts by 20 deg in the minute.
+  for (const char* name : {"mekf", "gyro"}) {
+    SensorSim sim;
+    sim.gyro_bias = [](double) -> Eigen::Vector3d {
+      return Eigen::Vector3d(0.4, -0.3, 0.0) * kDeg;
+    };
+    AnyFilter f = make_filter(name);
+    const RunStats r = run(f, sim, traj, 60.0, 5.0);
+    if (std::string(name) == "gyro") {
+      EXPECT_GT(r.max_tilt_rad, 10.0 * kDeg);
+      continue;
+    }
+    EXPECT_LT(r.max_tilt_rad, 3.5 * kDeg);
+    EXPECT_LT(r.max_heading_rad, 2.0 * kDeg);  // the accelerometer never moves heading
+  }
 }
 
 // The paper's experiment (section 3.3, Fig. 6): a cart pushed once around a round flower bed on

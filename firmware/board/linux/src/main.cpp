@@ -1,6 +1,7 @@
 // ahrs-board-sim: the sensor-board firmware running on Linux against the emulated ADS8344 pair
 // and a sensor model (docs/simulated-board.md). Flags as in the team conventions:
-//   --scenario still|turn|cart  --scenario-file FILE  --rate HZ  --form checked|paper
+//   --scenario still|turn|cart|fast-rotation|carried-magnet|tapping  --scenario-file FILE
+//   --rate HZ  --form checked|paper
 //   --baud N  --out pty|stdout|FILE|TTY  --can IFACE  --can-base-id 0xNNN  --duration S
 //   --fast  --seed N  --truth FILE  --write-calibration FILE
 // plus --flash FILE, --cal-in-flash, --fault FAULT, --no-status, --pty-hold, --link PATH.
@@ -54,8 +55,11 @@ int main(int argc, char** argv) {
   std::optional<std::uint64_t> seed;
   double duration = -1;
   bool no_status = false;
-  cli.add_option("--scenario", scenario, "still | turn | cart (the paper's flower bed)")
-      ->check(CLI::IsMember({"still", "turn", "cart"}));
+  cli.add_option("--scenario", scenario,
+                 "still | turn | cart (the paper's flower bed) | fast-rotation | carried-magnet | "
+                 "tapping")
+      ->check(
+          CLI::IsMember({"still", "turn", "cart", "fast-rotation", "carried-magnet", "tapping"}));
   cli.add_option("--scenario-file", scenario_file, "TOML overriding scenario and sensor errors")
       ->check(CLI::ExistingFile);
   cli.add_option("--rate", opt.rate_hz, "sample rate, Hz")->check(CLI::Range(1, 1000));
@@ -86,6 +90,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(cli, argc, argv);
 
   ahrs::sim::parse_scenario_kind(scenario.c_str(), opt.scenario.kind);
+  ahrs::sim::apply_scenario_defaults(opt.scenario.kind, opt.sensors);
   if (!scenario_file.empty()) {
     std::string err;
     if (!ahrs::board::load_scenario_file(scenario_file, opt, err).ok()) {

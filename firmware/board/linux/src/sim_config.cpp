@@ -103,9 +103,10 @@ Status load_scenario_file(const std::string& path, SimOptions& opt, std::string&
   sim::ScenarioConfig& sc = opt.scenario;
   if (auto s = root["scenario"].value<std::string>()) {
     if (!sim::parse_scenario_kind(s->c_str(), sc.kind)) {
-      err = "'" + *s + "' (still, turn or cart)";
+      err = "'" + *s + "' (still, turn, cart, fast-rotation, carried-magnet or tapping)";
       return fail("scenario");
     }
+    sim::apply_scenario_defaults(sc.kind, opt.sensors);  // the file's sensor keys come after
   }
   if (auto s = root["seed"].value<std::int64_t>()) {
     sc.seed = static_cast<std::uint64_t>(*s);
@@ -143,6 +144,43 @@ Status load_scenario_file(const std::string& path, SimOptions& opt, std::string&
     if (sc.radius_m <= 0 || sc.speed_mps <= 0) {
       err = "radius_m and speed_mps must be > 0";
       return fail("[cart]");
+    }
+  }
+  if (const toml::table* t = root["fast_rotation"].as_table()) {
+    double bursts = sc.bursts;
+    if (!get_double(*t, "bursts", bursts, err) ||
+        !get_double(*t, "peak_dps", sc.burst_peak_dps, err) ||
+        !get_double(*t, "burst_s", sc.burst_s, err) ||
+        !get_double(*t, "rest_s", sc.burst_rest_s, err) ||
+        !get_double(*t, "lead_in_s", sc.lead_in_s, err)) {
+      return fail("[fast_rotation]");
+    }
+    sc.bursts = static_cast<int>(bursts);
+    if (sc.bursts < 0 || sc.burst_s <= 0 || sc.burst_rest_s < 0) {
+      err = "bursts must be >= 0, burst_s > 0, rest_s >= 0";
+      return fail("[fast_rotation]");
+    }
+  }
+  if (const toml::table* t = root["carried_magnet"].as_table()) {
+    if (!get_double(*t, "start_s", sc.magnet_start_s, err) ||
+        !get_double(*t, "duration_s", sc.magnet_s, err) ||
+        !get_double(*t, "fraction", sc.magnet_fraction, err) ||
+        !get_double(*t, "lead_in_s", sc.lead_in_s, err) ||
+        !get_double(*t, "lead_out_s", sc.lead_out_s, err)) {
+      return fail("[carried_magnet]");
+    }
+  }
+  if (const toml::table* t = root["tapping"].as_table()) {
+    if (!get_double(*t, "period_s", sc.tap_period_s, err) ||
+        !get_double(*t, "accel_mps2", sc.tap_mps2, err) ||
+        !get_double(*t, "duration_s", sc.tapping_s, err) ||
+        !get_double(*t, "lead_in_s", sc.lead_in_s, err) ||
+        !get_double(*t, "lead_out_s", sc.lead_out_s, err)) {
+      return fail("[tapping]");
+    }
+    if (sc.tap_period_s <= 0.01) {
+      err = "period_s must be > 0.01";
+      return fail("[tapping]");
     }
   }
   if (const toml::table* t = root["field"].as_table()) {

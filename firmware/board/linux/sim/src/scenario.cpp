@@ -22,27 +22,34 @@ double wrap_deg(double d) {
 
 }  // namespace
 
+namespace {
+struct KindName {
+  ScenarioKind kind;
+  const char* name;
+};
+constexpr KindName kKindNames[] = {
+    {ScenarioKind::kStill, "still"},
+    {ScenarioKind::kTurn, "turn"},
+    {ScenarioKind::kCart, "cart"},
+    {ScenarioKind::kFastRotation, "fast-rotation"},
+    {ScenarioKind::kCarriedMagnet, "carried-magnet"},
+    {ScenarioKind::kTapping, "tapping"},
+};
+}  // namespace
+
 bool parse_scenario_kind(const char* text, ScenarioKind& out) {
-  if (std::strcmp(text, "still") == 0) {
-    out = ScenarioKind::kStill;
-  } else if (std::strcmp(text, "turn") == 0) {
-    out = ScenarioKind::kTurn;
-  } else if (std::strcmp(text, "cart") == 0) {
-    out = ScenarioKind::kCart;
-  } else {
-    return false;
+  for (const KindName& k : kKindNames) {
+    if (std::strcmp(text, k.name) == 0) {
+      out = k.kind;
+      return true;
+    }
   }
-  return true;
+  return false;
 }
 
 const char* to_string(ScenarioKind k) {
-  switch (k) {
-    case ScenarioKind::kStill:
-      return "still";
-    case ScenarioKind::kTurn:
-      return "turn";
-    case ScenarioKind::kCart:
-      return "cart";
+  for (const KindName& n : kKindNames) {
+    if (n.kind == k) return n.name;
   }
   return "?";
 }
@@ -81,6 +88,18 @@ Scenario::Scenario(const ScenarioConfig& config) : cfg_(config) {
       break;
     case ScenarioKind::kTurn:
       motion_s_ = cfg_.turn_rate_dps != 0 ? std::fabs(cfg_.turn_angle_deg / cfg_.turn_rate_dps) : 0;
+      duration_s_ = cfg_.lead_in_s + motion_s_ + cfg_.lead_out_s;
+      break;
+    case ScenarioKind::kFastRotation:
+      motion_s_ = std::max(0, cfg_.bursts) * (cfg_.burst_s + cfg_.burst_rest_s);
+      duration_s_ = cfg_.lead_in_s + motion_s_;
+      break;
+    case ScenarioKind::kCarriedMagnet:
+      motion_s_ = cfg_.magnet_start_s + cfg_.magnet_s + 20.0;
+      duration_s_ = cfg_.lead_in_s + motion_s_ + cfg_.lead_out_s;
+      break;
+    case ScenarioKind::kTapping:
+      motion_s_ = cfg_.tapping_s;
       duration_s_ = cfg_.lead_in_s + motion_s_ + cfg_.lead_out_s;
       break;
     case ScenarioKind::kCart: {
@@ -137,9 +156,37 @@ double Scenario::motion_weight(double t) const {
   return v / cfg_.speed_mps;
 }
 
+Scenario::Euler Scenario::sweep(double t) const {
+  // Roll, pitch and yaw oscillations under an envelope that rises from 0 (with zero rate) over
+  // the first 5 s of the motion and falls over its last 5 s.
+  const bool magnet = cfg_.kind == ScenarioKind::kCarriedMagnet;
+  const double ay = (magnet ? 120.0 : 30.0) * kDeg, ar = (magnet ? 20.0 : 5.0) * kDeg,
+               ap = (magnet ? 15.0 : 8.0) * kDeg;
+  const double wy = 2 * kPi / (magnet ? 25.0 : 21.0), wr = 2 * kPi / (magnet ? 9.0 : 6.3),
+               wp = 2 * kPi / (magnet ? 13.0 : 10.5);
+  const double tm = std::clamp(t - cfg_.lead_in_s, 0.0, motion_s_);
+  const double edge = std::min({tm, motion_s_ - tm, 5.0});
+  const double env = std::pow(std::sin(kPi * edge / 10.0), 2);
+  const double denv = (edge < 5.0 ? (tm < motion_s_ - tm ? 1.0 : -1.0) : 0.0) * kPi / 10.0 *
+                      std::sin(2.0 * kPi * edge / 10.0);
+  Euler e{};
+  e.yaw = cfg_.heading_deg * kDeg + env * ay * std::sin(wy * tm);
+  e.dyaw = denv * ay * std::sin(wy * tm) + env * ay * wy * std::cos(wy * tm);
+  e.roll = env * ar * std::sin(wr * tm);
+  e.droll = denv * ar * std::sin(wr * tm) + env * ar * wr * std::cos(wr * tm);
+  e.pitch = env * ap * std::sin(wp * tm + 0.5);
+  e.dpitch = denv * ap * std::sin(wp * tm + 0.5) + env * ap * wp * std::cos(wp * tm + 0.5);
+  return e;
+}
+
 Scenario::Euler Scenario::euler(double t) const {
   Euler e{0, 0, cfg_.heading_deg * kDeg, 0, 0, 0};
   switch (cfg_.kind) {
+    case ScenarioKind::kCarriedMagnet:
+    case ScenarioKind::kTapping:
+      return sweep(t);
+    case ScenarioKind::kFastRotation:  // fast_rotation_at()
+      break;
     case ScenarioKind::kStill:
       e.roll = cfg_.still_roll_deg * kDeg;
       e.pitch = cfg_.still_pitch_deg * kDeg;
@@ -189,8 +236,96 @@ Vec3 Scenario::nav_accel(double t) const {
   return {a * c - ac * sn, a * sn + ac * c, 0};
 }
 
+using Quat = std::array<double, 4>;
+
+Quat quat_mul(const Quat& a, const Quat& b) {
+  return {a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+          a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+          a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+          a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]};
+}
+
+namespace {
+
+Quat quat_axis_angle(const Vec3& axis, double angle) {
+  const double s = std::sin(angle / 2);
+  return {std::cos(angle / 2), axis[0] * s, axis[1] * s, axis[2] * s};
+}
+
+/// NED vector into the body frame of the body-to-NED q: v_b = q* v q.
+Vec3 rotate_to_body(const Quat& q, const Vec3& v) {
+  const Quat qc{q[0], -q[1], -q[2], -q[3]};
+  const Quat r = quat_mul(quat_mul(qc, {0, v[0], v[1], v[2]}), q);
+  return {r[1], r[2], r[3]};
+}
+
+Vec3 field_ned(const FieldConfig& f) {
+  const double dip = f.dip_deg * kDeg, dec = f.declination_deg * kDeg;
+  return {f.strength_gauss * std::cos(dip) * std::cos(dec),
+          f.strength_gauss * std::cos(dip) * std::sin(dec), f.strength_gauss * std::sin(dip)};
+}
+
+/// The fast-rotation scenario's burst axes, cycling.
+constexpr double kR2 = 0.70710678118654752, kR5 = 0.44721359549995794;
+constexpr Vec3 kBurstAxes[] = {{0, 0, 1}, {kR2, 0, kR2}, {0, kR5, 2 * kR5}};
+}  // namespace
+
+Truth Scenario::fast_rotation_at(double t) const {
+  // Each burst turns by the integral of peak sin^2(pi s / T) about its axis.
+  const double peak = cfg_.burst_peak_dps * kDeg, T = cfg_.burst_s;
+  Quat q = quaternion_from_euler(0.0, 0.0, cfg_.heading_deg * kDeg);
+  Vec3 rate{};
+  for (int i = 0; i < std::max(0, cfg_.bursts); ++i) {
+    const Vec3& axis = kBurstAxes[i % 3];
+    const double tau = std::clamp(t - cfg_.lead_in_s - i * (T + cfg_.burst_rest_s), 0.0, T);
+    const double angle = peak * (tau / 2 - T / (4 * kPi) * std::sin(2 * kPi * tau / T));
+    q = quat_mul(q, quat_axis_angle(axis, angle));
+    if (tau > 0 && tau < T) {
+      const double w = peak * std::pow(std::sin(kPi * tau / T), 2);
+      rate = {axis[0] * w, axis[1] * w, axis[2] * w};
+    }
+  }
+  if (q[0] < 0) {
+    for (double& c : q) c = -c;
+  }
+  Truth tr;
+  tr.q = q;
+  tr.roll_deg =
+      std::atan2(2 * (q[2] * q[3] + q[0] * q[1]), 1 - 2 * (q[1] * q[1] + q[2] * q[2])) / kDeg;
+  tr.pitch_deg = -std::asin(std::clamp(2 * (q[1] * q[3] - q[0] * q[2]), -1.0, 1.0)) / kDeg;
+  tr.yaw_deg = wrap_deg(
+      std::atan2(2 * (q[1] * q[2] + q[0] * q[3]), 1 - 2 * (q[2] * q[2] + q[3] * q[3])) / kDeg);
+  tr.rate_radps = rate;
+  tr.specific_force_mps2 = rotate_to_body(q, {0, 0, -cfg_.g_mps2});
+  tr.field_gauss = rotate_to_body(q, field_ned(cfg_.field));
+  return tr;
+}
+
+void Scenario::add_disturbances(double t, Truth& tr) const {
+  const double tm = t - cfg_.lead_in_s;
+  if (cfg_.kind == ScenarioKind::kCarriedMagnet && tm >= cfg_.magnet_start_s &&
+      tm < cfg_.magnet_start_s + cfg_.magnet_s) {
+    // A magnet fixed to the sensor: a constant body-frame field.
+    const double m = cfg_.magnet_fraction * cfg_.field.strength_gauss;
+    constexpr Vec3 kDir{0.6860, -0.5717, 0.4574};  // unit
+    for (int i = 0; i < 3; ++i) tr.field_gauss[i] += m * kDir[i];
+  }
+  if (cfg_.kind == ScenarioKind::kTapping && tm >= 0.0) {  // in the motion and the rest after it
+    const double p = std::fmod(t, cfg_.tap_period_s);
+    if (p < 0.01) {  // 10 ms: the impulse, and a jolt of +30 deg/s then -30 deg/s (no net turn)
+      tr.specific_force_mps2[1] += cfg_.tap_mps2 * std::sin(kPi * p / 0.01);
+      tr.rate_radps[0] += (p < 0.005 ? 30.0 : -30.0) * kDeg;
+    }
+  }
+}
+
 Truth Scenario::at(double t_s) const {
   const double t = std::clamp(t_s, 0.0, duration_s_);
+  if (cfg_.kind == ScenarioKind::kFastRotation) {
+    Truth tr = fast_rotation_at(t);
+    tr.t_s = t_s;
+    return tr;
+  }
   const Euler e = euler(t);
   Truth tr;
   tr.t_s = t_s;
@@ -210,6 +345,7 @@ Truth Scenario::at(double t_s) const {
   const Vec3 b_n{b * std::cos(dip) * std::cos(dec), b * std::cos(dip) * std::sin(dec),
                  b * std::sin(dip)};
   tr.field_gauss = ned_to_body(e.roll, e.pitch, e.yaw, b_n);
+  add_disturbances(t, tr);
   return tr;
 }
 

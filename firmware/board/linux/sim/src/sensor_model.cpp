@@ -109,4 +109,13 @@ NominalCalibration SensorModel::nominal_calibration(double field_gauss) const {
   return n;
 }
 
+void apply_scenario_defaults(ScenarioKind kind, SensorModelConfig& c) {
+  if (kind == ScenarioKind::kFastRotation) {
+    c.gyro.sensitivity = 1.25;
+    c.gyro.scale_error = {0.0, 0.0, 0.003};
+  } else if (kind == ScenarioKind::kTapping) {
+    c.accel.sensitivity = 0.4;
+  }
+}
+
 }  // namespace ahrs::sim

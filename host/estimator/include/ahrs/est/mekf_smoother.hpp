@@ -26,8 +26,8 @@
 #include <string_view>
 #include <vector>
 
-#include "ahrs/estimator/mekf_filter.hpp"
-#include "ahrs/estimator/types.hpp"
+#include "ahrs/est/mekf_filter.hpp"
+#include "ahrs/est/types.hpp"
 
 namespace ahrs::est {
 

@@ -25,12 +25,7 @@ using sim::Truth;
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 using Quat = std::array<double, 4>;
-Quat mul(const Quat& a, const Quat& b) {
-  return {a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
-          a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
-          a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
-          a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]};
-}
+using sim::quat_mul;
 double angle_between_deg(const Quat& a, const Quat& b) {
   const double d = std::fabs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]);
   return 2 * std::acos(std::min(1.0, d)) / kDeg;
@@ -49,7 +44,7 @@ double integration_error_deg(const Scenario& s, double dt) {
       const double h = w * dt / 2, k = std::sin(h) / w;
       dq = {std::cos(h), wx * k, wy * k, wz * k};
     }
-    q = mul(q, dq);
+    q = quat_mul(q, dq);
     worst = std::max(worst, angle_between_deg(q, s.at(t + dt).q));
   }
   return worst;
@@ -133,6 +128,76 @@ SensorModelConfig noiseless() {
   m.gyro.noise_density = m.accel.noise_density = m.mag.noise_density = 0;
   m.gyro_bias_walk_dps_per_sqrt_s = 0;
   return m;
+}
+
+double norm3(const sim::Vec3& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
+
+TEST(Scenario, FastRotationReaches1500DegPerSecondWithRestBreaks) {
+  ScenarioConfig c;
+  c.kind = ScenarioKind::kFastRotation;
+  const Scenario s(c);
+  EXPECT_NEAR(s.duration_s(), 10 + 3 * (10 + 30), 1e-9);
+  double peak = 0;
+  for (double t = 0; t <= s.duration_s(); t += 0.001)
+    peak = std::max(peak, norm3(s.at(t).rate_radps));
+  EXPECT_NEAR(peak / kDeg, 1500.0, 1.0);
+  for (double rest : {5.0, 30.0, 70.0, 110.0}) {  // lead-in and the three rests
+    EXPECT_EQ(norm3(s.at(rest).rate_radps), 0.0) << rest;
+    EXPECT_NEAR(s.at(rest).specific_force_mps2[0] * s.at(rest).specific_force_mps2[0] +
+                    s.at(rest).specific_force_mps2[1] * s.at(rest).specific_force_mps2[1] +
+                    s.at(rest).specific_force_mps2[2] * s.at(rest).specific_force_mps2[2],
+                9.81 * 9.81, 1e-9);
+  }
+  EXPECT_LT(integration_error_deg(s, 0.0005), 0.05);
+  // Its sensors: a gyro range beyond 1500 deg/s and the 0.3 % scale error on z only.
+  SensorModelConfig m;
+  sim::apply_scenario_defaults(ScenarioKind::kFastRotation, m);
+  EXPECT_GT(2.5 / (m.gyro.sensitivity * 1e-3), 1500.0);  // volts of half range / V per deg/s
+  EXPECT_EQ(m.gyro.scale_error, (sim::Vec3{0.0, 0.0, 0.003}));
+}
+
+TEST(Scenario, CarriedMagnetChangesNormAndDirectionWhileTurning) {
+  ScenarioConfig c;
+  c.kind = ScenarioKind::kCarriedMagnet;
+  const Scenario s(c);
+  const double on = c.lead_in_s + c.magnet_start_s, off = on + c.magnet_s;
+  ScenarioConfig clean = c;
+  clean.magnet_fraction = 0.0;
+  const Scenario earth(clean);
+  double max_norm = 0, max_dir_deg = 0;
+  for (double t = 0; t <= s.duration_s(); t += 0.01) {
+    const sim::Vec3 m = s.at(t).field_gauss, e = earth.at(t).field_gauss;
+    if (t < on || t >= off) {
+      for (int i = 0; i < 3; ++i) ASSERT_EQ(m[i], e[i]) << t;
+      continue;
+    }
+    max_norm = std::max(max_norm, std::fabs(norm3(m) / norm3(e) - 1.0));
+    const double dot = (m[0] * e[0] + m[1] * e[1] + m[2] * e[2]) / (norm3(m) * norm3(e));
+    max_dir_deg = std::max(max_dir_deg, std::acos(std::min(1.0, dot)) / kDeg);
+  }
+  EXPECT_GT(max_norm, 0.25);
+  EXPECT_LT(max_norm, 0.36);
+  EXPECT_GT(max_dir_deg, 18.0);
+  EXPECT_LT(integration_error_deg(s, 0.005), 0.05);
+}
+
+TEST(Scenario, TappingHasShortImpulsesInMotionAndRest) {
+  ScenarioConfig c;
+  c.kind = ScenarioKind::kTapping;
+  const Scenario s(c);
+  int taps = 0;
+  bool in_tap = false;
+  for (double t = c.lead_in_s; t <= s.duration_s(); t += 0.001) {
+    const sim::Vec3 f = s.at(t).specific_force_mps2;
+    const bool tap = std::fabs(norm3(f) - 9.81) > 5.0;
+    taps += tap && !in_tap ? 1 : 0;
+    in_tap = tap;
+  }
+  const int expected = static_cast<int>((s.duration_s() - c.lead_in_s) / c.tap_period_s);
+  EXPECT_NEAR(taps, expected, 2);
+  SensorModelConfig m;
+  sim::apply_scenario_defaults(ScenarioKind::kTapping, m);
+  EXPECT_GT(2.5 / m.accel.sensitivity, (9.81 + c.tap_mps2) / 9.81);  // in range, in g
 }
 
 TEST(SensorModel, PaperSignConvention) {

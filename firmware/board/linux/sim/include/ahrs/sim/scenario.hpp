@@ -11,6 +11,20 @@
 //          `ramp_s` at both ends) on uneven ground (roll and pitch jitter while moving: a sum of
 //          sines with seeded frequencies and phases, RMS `roll_jitter_deg` / `pitch_jitter_deg`),
 //          then still. Yaw goes once through the full circle, so it crosses +-180 deg.
+//   fast-rotation  still lead-in, then `bursts` rotations about fixed body axes (z, then
+//          (1,0,1)/sqrt2, then (0,1,2)/sqrt5, cycling) whose rate rises and falls as sin^2 to
+//          `burst_peak_dps` (1500 deg/s) over `burst_s`, each followed by `burst_rest_s` of rest.
+//          Its sensor defaults (apply_scenario_defaults): a +-2000 deg/s gyro with a scale error
+//          of +0.3 % on its z axis and none on the others.
+//   carried-magnet still lead-in, then the sensor turns (yaw +-120 deg over 25 s, roll +-20 deg,
+//          pitch +-15 deg) while from `magnet_start_s` after the lead-in, for `magnet_s` (60 s), a
+//          magnet fixed to the sensor adds a body-frame field of `magnet_fraction` (35 %) of the
+//          earth's: the measured norm changes by up to about +-30 %, its direction by up to 20-30
+//          deg as the sensor turns. Then the magnet is gone and the turning goes on 20 s.
+//   tapping still lead-in, then slow motion (and rest at both ends) with a tap every
+//          `tap_period_s` (also through the rest after it): a 10 ms half-sine impulse of `tap_mps2`
+//          along body y with an angular jolt of 30 deg/s about x and its return. Its sensor
+//          defaults: a +-6 g accelerometer.
 // The specific force includes the path's tangential and centripetal accelerations.
 #pragma once
 
@@ -21,9 +35,17 @@ namespace ahrs::sim {
 
 using Vec3 = std::array<double, 3>;
 
-enum class ScenarioKind : std::uint8_t { kStill, kTurn, kCart };
+enum class ScenarioKind : std::uint8_t {
+  kStill,
+  kTurn,
+  kCart,
+  kFastRotation,
+  kCarriedMagnet,
+  kTapping
+};
 
-/// Parses "still" / "turn" / "cart"; false for anything else.
+/// Parses "still" / "turn" / "cart" / "fast-rotation" / "carried-magnet" / "tapping"; false for
+/// anything else.
 bool parse_scenario_kind(const char* text, ScenarioKind& out);
 const char* to_string(ScenarioKind k);
 
@@ -60,6 +82,22 @@ struct ScenarioConfig {
   double roll_jitter_deg = 1.0;   ///< RMS while moving
   double pitch_jitter_deg = 1.0;  ///< RMS while moving
   std::uint64_t seed = 1;         ///< jitter frequencies and phases
+
+  // fast-rotation
+  int bursts = 3;
+  double burst_peak_dps = 1500.0;
+  double burst_s = 10.0;
+  double burst_rest_s = 30.0;
+
+  // carried-magnet
+  double magnet_start_s = 30.0;  ///< after the lead-in
+  double magnet_s = 60.0;
+  double magnet_fraction = 0.35;  ///< body-frame field / earth's field strength
+
+  // tapping
+  double tap_period_s = 0.7;
+  double tap_mps2 = 20.0;
+  double tapping_s = 80.0;  ///< motion (with taps) after the lead-in
 };
 
 /// Truth at one instant.
@@ -89,6 +127,9 @@ class Scenario {
     double droll, dpitch, dyaw;  // rad/s
   };
   Euler euler(double t) const;
+  Euler sweep(double t) const;  // carried-magnet and tapping motions
+  Truth fast_rotation_at(double t) const;
+  void add_disturbances(double t, Truth& tr) const;
   Vec3 nav_accel(double t) const;  // NED acceleration of the board, m/s^2
   // cart path: arc length s(t), speed, acceleration along the path
   void cart_path(double t, double& s, double& v, double& a) const;
@@ -100,6 +141,8 @@ class Scenario {
   std::array<double, 4> roll_f_{}, roll_ph_{}, pitch_f_{}, pitch_ph_{};
 };
 
+/// Hamilton product of two scalar-first quaternions.
+std::array<double, 4> quat_mul(const std::array<double, 4>& a, const std::array<double, 4>& b);
 /// ZYX Euler angles (rad) to the body-to-NED quaternion (scalar first).
 std::array<double, 4> quaternion_from_euler(double roll, double pitch, double yaw);
 /// Rotates a NED vector into the body frame (C_bn^T v) for the given Euler angles.

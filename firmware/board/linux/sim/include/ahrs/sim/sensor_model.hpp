@@ -56,6 +56,11 @@ struct SensorModelConfig {
   }
 };
 
+/// The sensor errors a scenario needs beyond the defaults (scenario.hpp): fast-rotation a
+/// +-2000 deg/s gyro (1.25 mV/(deg/s)) with +0.3 % scale error on z and none on x and y; tapping a
+/// +-6 g accelerometer (0.4 V/g). Others unchanged. Applied before a scenario file's keys.
+void apply_scenario_defaults(ScenarioKind kind, SensorModelConfig& c);
+
 /// The nominal calibration inputs of the model (schema v1 of the calibration TOML): what a
 /// perfect paper calibration (six positions, no noise) of this particular simulated board finds.
 struct NominalCalibration {
