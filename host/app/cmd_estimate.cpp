@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "ahrs/est/any_filter.hpp"
-#include "ahrs/eval/runner.hpp"
 #include "ahrs/eval/imu_csv.hpp"
+#include "ahrs/eval/runner.hpp"
 #include "commands.hpp"
 
 namespace ahrs::app {

@@ -148,18 +148,20 @@ const Estimate& MekfFilter::update(const ImuSample& s) {
     if (cfg_.rest_detection) detect_rest(s, dt);
     if (window_s_ >= cfg_.update_period_s) measurement_update(window_s_);
   }
+  est_.t_s = s.t_s;
+  publish();
   if (!state_finite()) {  // cannot happen with bounded input; never emit NaN
     ++counters_.state_resets;
     initialise(s, use_mag, false);
+    publish();
   }
-  est_.t_s = s.t_s;
-  publish();
   return est_;
 }
 
 bool MekfFilter::state_finite() const {
   return q_.coeffs().allFinite() && bias_.allFinite() && p_.allFinite() &&
-         acc_lp_n_.y.allFinite() && phi_.allFinite() && phib_.allFinite();
+         acc_lp_n_.y.allFinite() && phi_.allFinite() && phib_.allFinite() &&
+         est_.attitude_cov_rad2.allFinite();
 }
 
 void MekfFilter::propagate(const ImuSample& s, bool use_mag, double dt) {
@@ -468,7 +470,8 @@ void MekfFilter::publish() {
   est_.gyro_bias_radps = bias_;
   est_.attitude_cov_rad2 = p_.block<3, 3>(0, 0);
   const double sg = gyro_noise_radps_rthz();
-  est_.attitude_cov_rad2.diagonal().array() += sg * sg * window_s_;
+  // The process noise of the window so far (none right after a start: 0 * inf would be NaN).
+  if (window_s_ > 0.0) est_.attitude_cov_rad2.diagonal().array() += sg * sg * window_s_;
   est_.gyro_bias_cov = p_.block<3, 3>(3, 3);
 }
 

@@ -42,7 +42,16 @@ void put(float out[3], const Eigen::Vector3d& v) {
 
 }  // namespace
 
-MekfSmoother::MekfSmoother(const FilterConfig& cfg) : cfg_(cfg), forward_(cfg) {}
+namespace {
+/// Each direction of the smoother is a causal mekf; with the other direction's estimate to lean
+/// on, the field in motion is trusted less (smooth_mag_heading_std_rad).
+FilterConfig direction_config(FilterConfig cfg) {
+  cfg.mag_heading_std_rad = cfg.smooth_mag_heading_std_rad;
+  return cfg;
+}
+}  // namespace
+
+MekfSmoother::MekfSmoother(const FilterConfig& cfg) : cfg_(direction_config(cfg)), forward_(cfg_) {}
 
 void MekfSmoother::reset() {
   forward_.reset();

@@ -1,36 +1,61 @@
-// Per-sample time of each filter on BROAD trial 01 (9-axis, 285.7 Hz), samples preloaded.
+// Per-sample cost of each filter on BROAD trial 01 (9-axis, 285.7 Hz), samples preloaded, and of
+// the per-row output path of `ahrs estimate` (FilterRunner::step: the row's conversion, the
+// filter, the ENU quaternion and Euler angles of the row; the CSV text is not included).
 //   build/<dir>/tests/bench/estimator/bench_estimator --benchmark_repetitions=5
 //     --benchmark_report_aggregates_only=true
-// Each iteration is one update(); the filter runs through the trial and restarts at its end.
+//  - update/<f>:  one bare update() per iteration; the filter restarts at the end of the trial.
+//  - runner/<f>:  one FilterRunner::step() per iteration, frame ENU. runner - update = the per-row
+//                 output overhead.
+//  - fill_row:    the row's quaternion conversion and Euler angles alone.
+//  - mekf-smooth: the whole trial through the offline smoother (forward, backward, fusion) and
+//                 SmootherRunner's rows per iteration; items = samples, so the reported time per
+//                 item is the per-sample cost.
 #include <benchmark/benchmark.h>
 
-#include "broad_data.hpp"
+#include <string>
 
-using namespace ahrs::est;
+#include "ahrs/eval/broad.hpp"
+#include "ahrs/eval/runner.hpp"
+
+using namespace ahrs;
 
 namespace {
-const sim::BroadTrial& trial() {
-  static const sim::BroadTrial t = [] {
-    sim::BroadTrial tr;
-    const auto files = sim::broad_files();
-    if (!files.empty()) sim::read_broad(files.front(), tr);
+
+const eval::BroadTrial& trial() {
+  static const eval::BroadTrial t = [] {
+    eval::BroadTrial tr;
+    std::string error;
+    const std::string dir = std::string(AHRS_SOURCE_DIR) + "/../shared/data/broad";
+    std::vector<std::string> paths;
+    if (eval::list_broad_trials(dir, paths, error).ok()) {
+      (void)eval::load_broad_trial(paths.front(), tr, error);
+    }
     return tr;
   }();
   return t;
 }
 
+const std::vector<est::ImuSample>& samples() {
+  static const std::vector<est::ImuSample> s = [] {
+    std::vector<est::ImuSample> out;
+    for (const eval::ImuCsvRow& r : trial().data.rows) out.push_back(eval::to_sample(r));
+    return out;
+  }();
+  return s;
+}
+
 template <typename Filter>
-void run_filter(benchmark::State& state) {
-  const auto& samples = trial().samples;
-  if (samples.empty()) {
+void update(benchmark::State& state) {
+  const auto& s = samples();
+  if (s.empty()) {
     state.SkipWithError("BROAD data not found");
     return;
   }
-  Filter f{FilterConfig{}};
+  Filter f{est::FilterConfig{}};
   std::size_t i = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(f.update(samples[i]).q_nb);
-    if (++i == samples.size()) {
+    benchmark::DoNotOptimize(f.update(s[i]).q_nb);
+    if (++i == s.size()) {
       i = 0;
       f.reset();
     }
@@ -38,28 +63,63 @@ void run_filter(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 
-void any_filter(benchmark::State& state, std::string_view name) {
-  const auto& samples = trial().samples;
-  if (samples.empty()) {
+void runner(benchmark::State& state, std::string_view name) {
+  const auto& rows = trial().data.rows;
+  if (rows.empty()) {
     state.SkipWithError("BROAD data not found");
     return;
   }
-  AnyFilter f = *AnyFilter::make(name);
+  auto make = [&] { return eval::FilterRunner(*est::AnyFilter::make(name), eval::NavFrame::kEnu); };
+  eval::FilterRunner r = make();
   std::size_t i = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(f.update(samples[i]).q_nb);
-    if (++i == samples.size()) {
+    benchmark::DoNotOptimize(r.step(rows[i]).euler_deg);
+    if (++i == rows.size()) {
       i = 0;
-      f.reset();
+      r = make();
     }
   }
   state.SetItemsProcessed(state.iterations());
 }
+
+void fill_row(benchmark::State& state) {
+  est::Estimate e;
+  e.q_nb = Eigen::Quaterniond(0.9, 0.1, -0.3, 0.2).normalized();
+  e.flags.initialised = true;
+  eval::AttitudeRow row;
+  double k = 0.0;
+  for (auto _ : state) {
+    e.q_nb.x() = 0.1 + 1e-9 * k;  // a new input each time
+    k += 1.0;
+    eval::fill_row(e, eval::NavFrame::kEnu, row);
+    benchmark::DoNotOptimize(row.euler_deg);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+void smoother(benchmark::State& state) {
+  const auto& rows = trial().data.rows;
+  if (rows.empty()) {
+    state.SkipWithError("BROAD data not found");
+    return;
+  }
+  for (auto _ : state) {
+    eval::SmootherRunner r(est::FilterConfig{}, eval::NavFrame::kEnu);
+    for (const eval::ImuCsvRow& row : rows) r.add(row);
+    r.finish();
+    for (std::size_t i = 0; i < r.rows(); ++i) benchmark::DoNotOptimize(r.row(i).euler_deg);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(rows.size()));
+}
+
 }  // namespace
 
-BENCHMARK(run_filter<MekfFilter>)->Name("mekf");
-BENCHMARK(run_filter<PaperFilter>)->Name("paper");
-BENCHMARK(run_filter<GyroFilter>)->Name("gyro");
-BENCHMARK_CAPTURE(any_filter, mekf, "mekf")->Name("AnyFilter/mekf");
-BENCHMARK_CAPTURE(any_filter, paper, "paper")->Name("AnyFilter/paper");
+BENCHMARK(update<est::MekfFilter>)->Name("update/mekf");
+BENCHMARK(update<est::PaperFilter>)->Name("update/paper");
+BENCHMARK(update<est::GyroFilter>)->Name("update/gyro");
+BENCHMARK_CAPTURE(runner, mekf, "mekf")->Name("runner/mekf");
+BENCHMARK_CAPTURE(runner, paper, "paper")->Name("runner/paper");
+BENCHMARK_CAPTURE(runner, gyro, "gyro")->Name("runner/gyro");
+BENCHMARK(fill_row)->Name("fill_row");
+BENCHMARK(smoother)->Name("mekf-smooth")->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

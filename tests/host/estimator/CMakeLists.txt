@@ -3,7 +3,7 @@
 find_package(ZLIB REQUIRED)
 ahrs_add_gtest(test_estimator
   SOURCES test_frames.cpp test_scenarios.cpp test_paper.cpp test_robustness.cpp
-          test_failure_classes.cpp
+          test_failure_classes.cpp test_smoother.cpp
   LIBS ahrs_estimator)
 ahrs_add_gtest(test_estimator_broad
   SOURCES test_broad.cpp

@@ -35,6 +35,7 @@ bool set_param(FilterConfig& c, const std::string& k, double v) {
   P(mag_heading_std_rad);
   P(mag_delay_tau_s);
   P(mag_heading_rest_std_rad);
+  P(smooth_mag_heading_std_rad);
   P(accel_reject_mps2);
   P(gate_sigma);
   P(mag_norm_tol);

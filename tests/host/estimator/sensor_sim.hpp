@@ -28,7 +28,7 @@ using Trajectory = std::function<Truth(double t_s)>;
 struct SimConfig {
   double rate_hz = 100.0;
   Eigen::Vector3d gyro_scale_error = Eigen::Vector3d::Zero();  ///< per axis, 0.003 = +0.3 %
-  double mag_delay_s = 0.0;  ///< the magnetometer reports the field this long ago
+  double mag_delay_s = 0.0;         ///< the magnetometer reports the field this long ago
   double gyro_noise_radps = 0.002;  ///< per-sample std dev
   double accel_noise_mps2 = 0.05;   ///< per-sample std dev
   double mag_noise = 0.005;         ///< per-sample std dev, gauss
@@ -73,14 +73,14 @@ class SensorSim {
     ImuSample s;
     s.t_s = t;
     const Eigen::Vector3d rate = rotation_vector(before.q_nb.conjugate() * now.q_nb) / dt;
-    s.gyro_radps = rate + rate.cwiseProduct(c_.gyro_scale_error) + gyro_bias(t) +
-                   noise3(c_.gyro_noise_radps);
+    s.gyro_radps =
+        rate + rate.cwiseProduct(c_.gyro_scale_error) + gyro_bias(t) + noise3(c_.gyro_noise_radps);
     s.accel_mps2 = ct * (now.accel_n_mps2 - Eigen::Vector3d(0, 0, 9.81)) + accel_impulse_b(t) +
                    noise3(c_.accel_noise_mps2);
     const double tm = t - c_.mag_delay_s;
     const Eigen::Matrix3d ctm = traj(tm).q_nb.toRotationMatrix().transpose();
-    s.mag = ctm * (field_n() + mag_disturbance_n(tm)) + mag_disturbance_b(tm) +
-            noise3(c_.mag_noise);
+    s.mag =
+        ctm * (field_n() + mag_disturbance_n(tm)) + mag_disturbance_b(tm) + noise3(c_.mag_noise);
     return s;
   }
 

@@ -115,9 +115,9 @@ TEST(CarriedMagnet, GivenMagnetOnTheSensorFor60sWhileTurning_ThenHeadingErrorSta
         const Eigen::Vector3d earth_b = traj(s.t_s).q_nb.conjugate() * sim.field_n();
         const Eigen::Vector3d total = earth_b + magnet(s.t_s);
         max_norm_dev = std::max(max_norm_dev, std::abs(total.norm() / earth_b.norm() - 1.0));
-        max_dir_dev = std::max(max_dir_dev, angle_between(Eigen::Quaterniond::FromTwoVectors(
-                                                              earth_b, total),
-                                                          Eigen::Quaterniond::Identity()));
+        max_dir_dev =
+            std::max(max_dir_dev, angle_between(Eigen::Quaterniond::FromTwoVectors(earth_b, total),
+                                                Eigen::Quaterniond::Identity()));
         flagged = flagged || e.flags.mag_disturbed;
       }
       if (s.t_s > 10) max_head = std::max(max_head, heading_error(e, traj(e.t_s).q_nb));

@@ -12,14 +12,20 @@ namespace {
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 const char* const kAll[] = {"mekf", "paper", "gyro"};
+
+/// A sensor turning at 0.2 rad/s about its vertical, with a filter run over its first 5 s.
+struct Turning {
+  explicit Turning(const char* name) : f(make_filter(name)) { run(f, sim, traj, 5.0, 0.0); }
+  SensorSim sim;
+  Trajectory traj = constant_rate(Eigen::Quaterniond::Identity(), {0, 0, 0.2});
+  AnyFilter f;
+};
 }  // namespace
 
 TEST(BadInput, GivenNanOrInfInAccelOrGyro_ThenSampleRejectedCountedAndStateUnchanged) {
   for (const char* name : kAll) {
-    SensorSim sim;
-    AnyFilter f = make_filter(name);
-    const auto traj = constant_rate(Eigen::Quaterniond::Identity(), {0, 0, 0.2});
-    run(f, sim, traj, 5.0, 0.0);
+    Turning turning(name);
+    auto& [sim, traj, f] = turning;
     const Estimate before = f.estimate();
     ImuSample bad = sim.sample(traj, 5.01);
     bad.accel_mps2.x() = kNan;
@@ -84,10 +90,10 @@ TEST(BadInput, GivenNanOrZeroOrInvalidMagnetometer_ThenSixAxisSampleAndTiltKept)
       return true;
     });
     EXPECT_TRUE(r.finite) << name;
-    EXPECT_GT(f.counters().mag_ignored, 2900u) << name;
-    if (std::string(name) == "gyro") {
+    if (std::string(name) == "gyro") {  // uses no magnetometer after its start: nothing to count
       EXPECT_GT(r.max_tilt_rad, 5.0 * kDeg);
     } else {
+      EXPECT_GT(f.counters().mag_ignored, 2900u) << name;
       EXPECT_LT(r.max_tilt_rad, (std::string(name) == "paper" ? 1.5 : 1.0) * kDeg) << name;
     }
   }
@@ -171,10 +177,8 @@ TEST(Reset, GivenRunningFilter_ThenResetReturnsToUninitialised) {
 TEST(BadInput, GivenAbsurdFiniteValues_ThenRejectedCountedAndStateStaysFinite) {
   // A bit error or a unit mix-up: finite but physically impossible values (SampleBounds).
   for (const char* name : kAll) {
-    SensorSim sim;
-    AnyFilter f = make_filter(name);
-    const auto traj = constant_rate(Eigen::Quaterniond::Identity(), {0, 0, 0.2});
-    run(f, sim, traj, 5.0, 0.0);
+    Turning turning(name);
+    auto& [sim, traj, f] = turning;
     const Estimate before = f.estimate();
     ImuSample bad = sim.sample(traj, 5.01);
     bad.gyro_radps.x() = 1e155;  // the repro of issue 9: one such row poisoned every later one
@@ -193,8 +197,16 @@ TEST(BadInput, GivenAbsurdFiniteValues_ThenRejectedCountedAndStateStaysFinite) {
     bad.mag.y() = 1e300;
     const std::uint64_t ignored = f.counters().mag_ignored;
     EXPECT_FALSE(f.update(bad).flags.sample_rejected) << name;
-    EXPECT_EQ(f.counters().mag_ignored, ignored + 1) << name;
-    const RunStats r = run(f, sim, [&](double t) { return traj(t + 5.05); }, 5.0, 0.0);
+    if (std::string(name) != "gyro") {
+      EXPECT_EQ(f.counters().mag_ignored, ignored + 1) << name;
+    }
+    // Five more seconds, the samples' time continuing after 5.04 s.
+    const RunStats r = run(
+        f, sim, [&turning](double t) { return turning.traj(t + 5.05); }, 5.0, 0.0,
+        [](ImuSample& s) {
+          s.t_s += 5.05;
+          return true;
+        });
     EXPECT_TRUE(r.finite && r.unit) << name;
     EXPECT_LT(angle_between(f.estimate().q_nb, traj(10.05).q_nb), 3.0 * kDeg) << name;
   }
@@ -229,8 +241,8 @@ TEST(BadInput, GivenAStateThatOverflows_ThenReinitialisedCountedAndNeverNonFinit
     cfg.gyro_noise_learning = false;
     SensorSim sim;
     AnyFilter f = make_filter(name, cfg);
-    const RunStats r = run(f, sim, constant_rate(Eigen::Quaterniond::Identity(), {0.1, 0, 0.2}),
-                           5.0, 0.0);
+    const RunStats r =
+        run(f, sim, constant_rate(Eigen::Quaterniond::Identity(), {0.1, 0, 0.2}), 5.0, 0.0);
     EXPECT_TRUE(r.finite && r.unit) << name;
     EXPECT_TRUE(f.estimate().attitude_cov_rad2.allFinite()) << name;
     EXPECT_GT(f.counters().state_resets, 0u) << name;

@@ -105,11 +105,17 @@ TEST(BroadMetric, SignAndScaleOfQuaternionsDoNotMatter) {
 }
 
 TEST(BroadMetric, HalfTurnHeadingIsDefined) {
-  // w = 0: atan(z / w) would divide by zero.
   const Eigen::Quaterniond gt = Eigen::Quaterniond::Identity();
-  const AttitudeError e = attitude_error(about(Eigen::Vector3d::UnitZ(), 180.0), gt);
-  EXPECT_NEAR(e.heading_rad / kDeg, 180.0, 1e-9);
-  EXPECT_NEAR(e.inclination_rad, 0.0, 1e-9);
+  // A half turn about the vertical with w = 0 exactly: all heading.
+  const AttitudeError about_z = attitude_error(Eigen::Quaterniond(0.0, 0.0, 0.0, 1.0), gt);
+  EXPECT_NEAR(about_z.heading_rad / kDeg, 180.0, 1e-9);
+  EXPECT_NEAR(about_z.inclination_rad, 0.0, 1e-9);
+  // A half turn about a horizontal axis, w = z = 0 exactly: no heading at all, all inclination
+  // (atan(z / w) would give NaN here, 0 / 0).
+  const AttitudeError about_x = attitude_error(Eigen::Quaterniond(0.0, 1.0, 0.0, 0.0), gt);
+  EXPECT_EQ(about_x.heading_rad, 0.0);
+  EXPECT_NEAR(about_x.inclination_rad / kDeg, 180.0, 1e-9);
+  EXPECT_NEAR(about_x.total_rad / kDeg, 180.0, 1e-9);
 }
 
 TEST(BroadMetric, NonFiniteOrZeroQuaternionGivesNaN) {

@@ -55,6 +55,26 @@ fs::path committed_path(std::string_view filter) {
          ("broad_01_" + std::string(filter) + "_every50.csv");
 }
 
+/// Every kEvery-th output row of `filter` over `trial` (ENU).
+std::vector<ReplayRow> replay(const BroadTrial& trial, const std::string& filter) {
+  std::vector<ReplayRow> out;
+  const auto keep = [&](std::size_t i, const AttitudeRow& a) {
+    if (i % kEvery != 0) return;
+    out.push_back({a.t_s, a.q.w(), a.q.x(), a.q.y(), a.q.z(), a.gyro_bias_radps.x(),
+                   a.gyro_bias_radps.y(), a.gyro_bias_radps.z()});
+  };
+  if (is_offline(filter)) {
+    SmootherRunner runner(est::FilterConfig{}, NavFrame::kEnu);
+    for (const ImuCsvRow& row : trial.data.rows) runner.add(row);
+    runner.finish();
+    for (std::size_t i = 0; i < runner.rows(); ++i) keep(i, runner.row(i));
+    return out;
+  }
+  FilterRunner runner(*est::AnyFilter::make(filter), NavFrame::kEnu);
+  for (std::size_t i = 0; i < trial.data.rows.size(); ++i) keep(i, runner.step(trial.data.rows[i]));
+  return out;
+}
+
 class BroadReplay : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(BroadReplay, MatchesCommittedOutput) {
@@ -67,16 +87,7 @@ TEST_P(BroadReplay, MatchesCommittedOutput) {
   ASSERT_TRUE(load_broad_trial(trial_path().string(), trial, error).ok()) << error;
 
   // Recompute: the filter over the whole trial, ENU, keep every kEvery-th row.
-  std::optional<est::AnyFilter> f = est::AnyFilter::make(filter);
-  ASSERT_TRUE(f.has_value());
-  FilterRunner runner(std::move(*f), NavFrame::kEnu);
-  std::vector<ReplayRow> now;
-  for (std::size_t i = 0; i < trial.data.rows.size(); ++i) {
-    const AttitudeRow& a = runner.step(trial.data.rows[i]);
-    if (i % kEvery != 0) continue;
-    now.push_back({a.t_s, a.q.w(), a.q.x(), a.q.y(), a.q.z(), a.gyro_bias_radps.x(),
-                   a.gyro_bias_radps.y(), a.gyro_bias_radps.z()});
-  }
+  const std::vector<ReplayRow> now = replay(trial, filter);
   TrialScore score;
   ASSERT_TRUE(score_trial(trial, filter, est::FilterConfig{}, score).ok());
 
@@ -155,7 +166,34 @@ TEST_P(BroadReplay, MatchesCommittedOutput) {
   EXPECT_EQ(score.missing_est, 0u);
 }
 
-INSTANTIATE_TEST_SUITE_P(Filters, BroadReplay, ::testing::Values("mekf", "paper"));
+INSTANTIATE_TEST_SUITE_P(Filters, BroadReplay, ::testing::Values("mekf", "paper", "mekf-smooth"));
+
+// Absolute bounds: the committed files above only say that the output changed; these say how good
+// it must be, whatever is committed. Trial 01's RMSEs (total / heading / inclination) as measured
+// when the bounds were set (docs/evaluation.md), with a margin of about 25 %.
+struct Bound {
+  const char* filter;
+  double total, heading, inclination;
+};
+constexpr Bound kTrial01Bounds[] = {
+    {"mekf", 0.97, 0.67, 0.70},         // measured 0.78 / 0.54 / 0.56
+    {"mekf-smooth", 1.93, 1.86, 0.52},  // measured 1.54 / 1.48 / 0.41
+    {"paper", 4.3, 4.15, 1.1},          // measured 3.41 / 3.30 / 0.85
+};
+
+TEST(BroadReplayBounds, GivenTrial01_ThenEveryFilterIsWithinItsFixedBound) {
+  if (!fs::exists(trial_path())) GTEST_SKIP() << "BROAD data not present at " << trial_path();
+  BroadTrial trial;
+  std::string error;
+  ASSERT_TRUE(load_broad_trial(trial_path().string(), trial, error).ok()) << error;
+  for (const Bound& b : kTrial01Bounds) {
+    TrialScore s;
+    ASSERT_TRUE(score_trial(trial, b.filter, est::FilterConfig{}, s).ok()) << b.filter;
+    EXPECT_LT(s.rmse.total, b.total) << b.filter;
+    EXPECT_LT(s.rmse.heading, b.heading) << b.filter;
+    EXPECT_LT(s.rmse.inclination, b.inclination) << b.filter;
+  }
+}
 
 }  // namespace
 }  // namespace ahrs::eval

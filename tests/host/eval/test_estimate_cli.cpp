@@ -135,7 +135,7 @@ TEST_F(EstimateCli, OneOutputRowPerInputRowWithTheFixedColumns) {
 
 TEST_F(EstimateCli, EveryFilterAndEnuFrameAndStdoutAndGzip) {
   const std::string in = still_file("in.csv.gz", 200);
-  for (const char* filter : {"mekf", "paper", "gyro"}) {
+  for (const char* filter : {"mekf", "paper", "gyro", "mekf-smooth"}) {
     const ProcessResult r = ahrs(std::string("estimate --imu-csv ") + in + " --filter " + filter +
                                  " --frame enu --out - --quiet");
     ASSERT_EQ(r.exit_code, 0) << filter << ": " << r.err;
@@ -145,6 +145,33 @@ TEST_F(EstimateCli, EveryFilterAndEnuFrameAndStdoutAndGzip) {
     // ENU: body forward (north) has yaw 90 deg from east.
     const std::vector<std::string> last = split(lines.back());
     EXPECT_NEAR(std::stod(last[7]), 90.0, 0.5) << filter;
+  }
+}
+
+TEST_F(EstimateCli, AbsurdFiniteSampleIsRejectedAndCountedAndNothingTurnsNaN) {
+  // GIVEN one row with a gyro value of 1e155 rad/s (finite, physically impossible)
+  std::string text = "t,ax,ay,az,gx,gy,gz,mx,my,mz\n";
+  for (int i = 0; i < 300; ++i) {
+    const std::string gx = i == 150 ? "1e155" : "0";
+    text += std::to_string(i * 0.01) + ",0,0,-9.81," + gx + ",0,0,0.2,0,0.45\n";
+  }
+  const std::string in = write("absurd.csv", text);
+  for (const char* filter : {"mekf", "gyro", "paper", "mekf-smooth"}) {
+    const ProcessResult r = ahrs(std::string("estimate --imu-csv ") + in + " --filter " + filter +
+                                 " --out " + path("out.csv"));
+    ASSERT_EQ(r.exit_code, 0) << filter << ": " << r.err;
+    // THEN that row is rejected (used = 0), counted, and every row after it has a finite attitude
+    EXPECT_NE(r.err.find("1 rejected by the filter (1 out of physical range)"), std::string::npos)
+        << filter << ": " << r.err;
+    const std::vector<std::string> lines = lines_of(slurp(path("out.csv")));
+    ASSERT_EQ(lines.size(), 301u);
+    EXPECT_EQ(split(lines[151]).back(), "0") << filter;
+    for (std::size_t i = 152; i < lines.size(); ++i) {
+      const std::vector<std::string> f = split(lines[i]);
+      ASSERT_TRUE(std::isfinite(std::stod(f[1])) && std::isfinite(std::stod(f[7])))
+          << filter << " line " << i + 1 << ": " << lines[i];
+      ASSERT_EQ(f.back(), "1") << filter << " line " << i + 1;
+    }
   }
 }
 
@@ -249,7 +276,7 @@ TEST_F(EstimateCli, EvalScoresConstructedTrialsInEnu) {
       ++checked;
     }
   }
-  EXPECT_EQ(checked, 6);  // three filters x two trials
+  EXPECT_EQ(checked, 8);  // four filters (mekf, paper, gyro, mekf-smooth) x two trials
 }
 
 }  // namespace

@@ -134,6 +134,31 @@ TEST(AttitudeCsvWriter, HeaderAndRowFieldsLineUp) {
   EXPECT_EQ(v.back(), 1.0);  // used
 }
 
+TEST(AttitudeRow, YawAndRollAreInMinus180To180AndNeverWrittenAsMinus180) {
+  // A half turn about the vertical whose numerator is -0.0: atan2(-0.0, -1) = -pi.
+  est::Estimate e;
+  e.q_nb = Eigen::Quaterniond(-0.0, -0.0, 0.0, 1.0);
+  e.flags.initialised = true;
+  AttitudeRow row;
+  fill_row(e, NavFrame::kNed, row);
+  EXPECT_EQ(row.euler_deg[2], 180.0);
+  std::string line;
+  AttitudeCsvWriter::format(row, line);
+  EXPECT_NE(line.find(",180.000000,"), std::string::npos) << line;
+  EXPECT_EQ(line.find("-180.000000"), std::string::npos) << line;
+  // An angle a hair above -180 that rounds to -180.000000 at 6 decimals is written 180.000000.
+  row.euler_deg = Eigen::Vector3d(-179.99999996, 0.0, -179.9999999996);
+  line.clear();
+  AttitudeCsvWriter::format(row, line);
+  EXPECT_EQ(line.find("-180.000000"), std::string::npos) << line;
+  EXPECT_NE(line.find(",180.000000,0.000000,180.000000,"), std::string::npos) << line;
+  // A turn of -179.999 deg stays as it is.
+  row.euler_deg = Eigen::Vector3d(0.0, 0.0, -179.999);
+  line.clear();
+  AttitudeCsvWriter::format(row, line);
+  EXPECT_NE(line.find(",-179.999000,"), std::string::npos) << line;
+}
+
 TEST(ParseNavFrame, OnlyNedAndEnu) {
   NavFrame f{};
   EXPECT_TRUE(parse_nav_frame("enu", f));

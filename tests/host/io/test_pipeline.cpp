@@ -330,8 +330,12 @@ TEST(Pipeline, EnuFrameRotatesTheOutput) {
   }
   // Heading north in NED (yaw ~ 0) is yaw ~ +90 deg (north from east) in ENU terms of euler_zyx,
   // and the body z axis (down) maps to -up: |roll| ~ 180.
+  EXPECT_NEAR(a.records.back().euler_deg[0], 0.0, 5.0);
+  EXPECT_NEAR(a.records.back().euler_deg[1], 0.0, 5.0);
   EXPECT_NEAR(a.records.back().euler_deg[2], 0.0, 5.0);
   EXPECT_NEAR(std::abs(b.records.back().euler_deg[0]), 180.0, 5.0);
+  EXPECT_NEAR(b.records.back().euler_deg[1], 0.0, 5.0);
+  EXPECT_NEAR(b.records.back().euler_deg[2], 90.0, 5.0);
 }
 
 TEST(Pipeline, UnknownFilterAndBadRateAreErrors) {

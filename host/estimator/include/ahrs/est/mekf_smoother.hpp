@@ -16,7 +16,7 @@
 // slow start of the bias and the recovery after a disturbance are corrected from both sides.
 //
 // Memory is O(N) by nature: every sample is kept with the forward result (kBytesPerSample bytes
-// each; one hour at 285.7 Hz is about 1 million samples, 130 MB). Time is two mekf passes.
+// each; one hour at 285.7 Hz is about 1 million samples, 140 MB). Time is two mekf passes.
 #pragma once
 
 #include <Eigen/Core>

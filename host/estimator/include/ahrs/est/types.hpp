@@ -107,7 +107,7 @@ struct FilterConfig {
   // ---- default filter ("mekf"); docs/estimator.md says how each default was chosen
   bool gyro_noise_learning = true;  ///< measure the gyro white noise at rest (gyro_noise_radps_rthz
                                     ///< is the value until 300 rest samples were seen)
-  double gyro_scale_noise = 0.006;  ///< gyro error proportional to the rate (scale factor,
+  double gyro_scale_noise = 0.012;  ///< gyro error proportional to the rate (scale factor,
                                     ///< misalignment) as process noise, relative, per sqrt(s):
                                     ///< the attitude variance grows by C diag(s^2 w^2 dt) C^T
   double gyro_bias_rw_radps2_rthz = 5e-6;  ///< bias random walk, rad/s^2/sqrt(Hz)
@@ -116,9 +116,11 @@ struct FilterConfig {
                                    ///< m/s^2
   double accel_lp_tau_s = 2.2;  ///< time constant of the NED-frame accelerometer low-pass, s (the
                                 ///< mean of a bounded motion's acceleration is zero)
-  double mag_heading_std_rad = 0.8;  ///< heading noise of the magnetometer per update in motion,
+  double mag_heading_std_rad = 1.7;  ///< heading noise of the magnetometer per update in motion,
                                      ///< rad (place-to-place field errors included)
-  double mag_heading_rest_std_rad = 0.4;  ///< the same at rest, rad
+  double mag_heading_rest_std_rad = 0.28;   ///< the same at rest, rad
+  double smooth_mag_heading_std_rad = 6.4;  ///< mag_heading_std_rad of each direction of the
+                                            ///< offline smoother (`mekf-smooth`), rad
   bool mag_delay_learning = true;      ///< learn the magnetometer's delay behind the gyro in motion
   double mag_delay_tau_s = 300.0;      ///< memory of the magnetometer-delay fit, s
   double accel_reject_mps2 = 2.0;      ///< | |f| - g | above this: accelerometer not used
