@@ -172,11 +172,19 @@ constexpr DoubleParam kDoubleParams[] = {
     {"mag_norm_tol", &est::FilterConfig::mag_norm_tol, 0.0, 10.0},
     {"mag_dip_tol_rad", &est::FilterConfig::mag_dip_tol_rad, 0.0, 3.2},
     {"mag_reject_timeout_s", &est::FilterConfig::mag_reject_timeout_s, 0.0, 1e6},
+    {"gyro_scale_noise", &est::FilterConfig::gyro_scale_noise, 0.0, 1.0},
+    {"mag_heading_rest_std_rad", &est::FilterConfig::mag_heading_rest_std_rad, 1e-9, 10.0},
+    {"smooth_mag_heading_std_rad", &est::FilterConfig::smooth_mag_heading_std_rad, 1e-9, 100.0},
+    {"mag_delay_tau_s", &est::FilterConfig::mag_delay_tau_s, 1e-3, 1e6},
+    {"mag_new_turn_rad", &est::FilterConfig::mag_new_turn_rad, 0.0, 1000.0},
+    {"mag_min_clean_s", &est::FilterConfig::mag_min_clean_s, 0.0, 3600.0},
 };
 constexpr BoolParam kBoolParams[] = {
     {"mag_enabled", &est::FilterConfig::mag_enabled},
     {"bias_estimation", &est::FilterConfig::bias_estimation},
     {"rest_detection", &est::FilterConfig::rest_detection},
+    {"gyro_noise_learning", &est::FilterConfig::gyro_noise_learning},
+    {"mag_delay_learning", &est::FilterConfig::mag_delay_learning},
 };
 
 bool apply_table(const Ctx& c, const toml::table& root, const std::string& base_dir,
