@@ -7,11 +7,14 @@
 //  - runner/<f>:  one FilterRunner::step() per iteration, frame ENU. runner - update = the per-row
 //                 output overhead.
 //  - fill_row:    the row's quaternion conversion and Euler angles alone.
+//  - euler_trig:  the two atan2 and the asin of those Euler angles alone (the floor of a row).
 //  - mekf-smooth: the whole trial through the offline smoother (forward, backward, fusion) and
 //                 SmootherRunner's rows per iteration; items = samples, so the reported time per
 //                 item is the per-sample cost.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 
 #include "ahrs/eval/broad.hpp"
@@ -97,6 +100,23 @@ void fill_row(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 
+/// The floor of any row with Euler angles: the two atan2 and the asin of ZYX alone, on the same
+/// varying input as fill_row.
+void euler_trig(benchmark::State& state) {
+  double k = 0.0;
+  for (auto _ : state) {
+    const double x = 0.1 + 1e-9 * k, y = -0.3, z = 0.2, w = 0.9;
+    k += 1.0;
+    double a = std::atan2(2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y));
+    double b = std::asin(std::clamp(2.0 * (x * z - w * y), -1.0, 1.0));
+    double c = std::atan2(2.0 * (x * y + w * z), 1.0 - 2.0 * (y * y + z * z));
+    benchmark::DoNotOptimize(a);
+    benchmark::DoNotOptimize(b);
+    benchmark::DoNotOptimize(c);
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
 void smoother(benchmark::State& state) {
   const auto& rows = trial().data.rows;
   if (rows.empty()) {
@@ -121,5 +141,6 @@ BENCHMARK_CAPTURE(runner, mekf, "mekf")->Name("runner/mekf");
 BENCHMARK_CAPTURE(runner, paper, "paper")->Name("runner/paper");
 BENCHMARK_CAPTURE(runner, gyro, "gyro")->Name("runner/gyro");
 BENCHMARK(fill_row)->Name("fill_row");
+BENCHMARK(euler_trig)->Name("euler_trig");
 BENCHMARK(smoother)->Name("mekf-smooth")->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();
