@@ -271,17 +271,18 @@ constexpr Vec3 kBurstAxes[] = {{0, 0, 1}, {kR2, 0, kR2}, {0, kR5, 2 * kR5}};
 }  // namespace
 
 Truth Scenario::fast_rotation_at(double t) const {
-  // Each burst turns by the integral of peak sin^2(pi s / T) about its axis.
-  const double peak = cfg_.burst_peak_dps * kDeg, T = cfg_.burst_s;
+  // Each burst turns by the integral of peak sin^2(pi s / burst_s) about its axis.
+  const double peak = cfg_.burst_peak_dps * kDeg, burst_s = cfg_.burst_s;
   Quat q = quaternion_from_euler(0.0, 0.0, cfg_.heading_deg * kDeg);
   Vec3 rate{};
   for (int i = 0; i < std::max(0, cfg_.bursts); ++i) {
     const Vec3& axis = kBurstAxes[i % 3];
-    const double tau = std::clamp(t - cfg_.lead_in_s - i * (T + cfg_.burst_rest_s), 0.0, T);
-    const double angle = peak * (tau / 2 - T / (4 * kPi) * std::sin(2 * kPi * tau / T));
+    const double tau =
+        std::clamp(t - cfg_.lead_in_s - i * (burst_s + cfg_.burst_rest_s), 0.0, burst_s);
+    const double angle = peak * (tau / 2 - burst_s / (4 * kPi) * std::sin(2 * kPi * tau / burst_s));
     q = quat_mul(q, quat_axis_angle(axis, angle));
-    if (tau > 0 && tau < T) {
-      const double w = peak * std::pow(std::sin(kPi * tau / T), 2);
+    if (tau > 0 && tau < burst_s) {
+      const double w = peak * std::pow(std::sin(kPi * tau / burst_s), 2);
       rate = {axis[0] * w, axis[1] * w, axis[2] * w};
     }
   }
