@@ -14,6 +14,7 @@
 
 #include "ahrs/est/filters.hpp"
 #include "ahrs/est/frames.hpp"
+#include "ahrs/est/mekf_smoother.hpp"
 
 namespace ahrs::est::sim {
 
@@ -101,6 +102,22 @@ inline bool read_broad(const std::filesystem::path& p, BroadTrial& t) {
   return !t.samples.empty();
 }
 
+/// The 2-fold split of the ten development trials (docs/evaluation.md), stratified so that each
+/// half has three undisturbed trials (a slow and a fast rotation or combined motion, and a
+/// translation) and two disturbed ones (one of them a magnet):
+///   A: 01 slow rotation, 06 fast rotation, 15 fast translation, 24 tapping, 28 stationary magnet
+///   B: 04 slow rotation with breaks, 10 slow translation, 21 fast combined, 26 phone vibration,
+///      32 attached magnet.
+/// Returns 'A', 'B', or 0 for a trial outside the ten (its name must start with the number).
+inline char broad_fold(const std::string& trial_name) {
+  const std::string n = trial_name.substr(0, 2);
+  for (const char* a : {"01", "06", "15", "24", "28"})
+    if (n == a) return 'A';
+  for (const char* b : {"04", "10", "21", "26", "32"})
+    if (n == b) return 'B';
+  return 0;
+}
+
 struct BroadErrors {
   double total_deg = 0, heading_deg = 0, inclination_deg = 0;
   std::size_t rows = 0;
@@ -132,6 +149,17 @@ inline BroadErrors broad_errors(const std::vector<Eigen::Quaterniond>& est_enu,
     e.inclination_deg = std::sqrt(si / n) * k;
   }
   return e;
+}
+
+/// Runs the offline smoother over a trial and returns BROAD's errors.
+inline BroadErrors run_broad_smoother(const FilterConfig& cfg, const BroadTrial& t) {
+  MekfSmoother sm(cfg);
+  for (const auto& s : t.samples) sm.add(s);
+  sm.smooth();
+  std::vector<Eigen::Quaterniond> out;
+  out.reserve(t.samples.size());
+  for (std::size_t i = 0; i < sm.size(); ++i) out.push_back(ned_to_enu(sm.estimate(i).q_nb));
+  return broad_errors(out, t);
 }
 
 /// Runs a filter over a trial and returns BROAD's errors.
