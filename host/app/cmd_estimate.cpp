@@ -4,13 +4,14 @@
 // Input format: ahrs/eval/imu_csv.hpp. Output columns: ahrs/eval/runner.hpp (AttitudeCsvWriter).
 // Exit codes: 0 ok; 1 bad or unreadable input file (message names FILE:LINE); 2 bad argument
 // value; 3 output cannot be written; CLI11's own codes (>100) for malformed command lines.
+#include <algorithm>
 #include <cstdio>
 #include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "ahrs/est/filters.hpp"
+#include "ahrs/est/any_filter.hpp"
 #include "ahrs/eval/imu_csv.hpp"
 #include "ahrs/eval/runner.hpp"
 #include "commands.hpp"
@@ -29,6 +30,37 @@ struct EstimateOptions {
 
 constexpr Failure fail{"estimate"};
 
+/// Reads every row into `on_row`; a bad input removes the half-written output and fails (1).
+template <typename OnRow>
+void read_rows(eval::ImuCsvReader& reader, eval::AttitudeCsvWriter& writer, const std::string& out,
+               OnRow&& on_row) {
+  eval::ImuCsvRow row;
+  while (true) {
+    host::Expected<bool> got = reader.next(row);
+    if (!got) {
+      (void)writer.close();
+      if (out != "-") std::remove(out.c_str());  // no half-written output for a bad input
+      fail(1, got.error());
+    }
+    if (!*got) return;
+    on_row(row);
+  }
+}
+
+void print_summary(const EstimateOptions& o, const eval::ImuCsvReader& reader,
+                   const eval::RunStats& s, const est::Counters& c) {
+  if (o.quiet) return;
+  std::fprintf(stderr,
+               "ahrs estimate: %s: %zu rows (%s) -> %s, filter %s, frame %s; %zu non-finite "
+               "rows skipped, %zu rejected by the filter (%llu out of physical range), %zu "
+               "without magnetometer; %llu re-initialisations, %llu gaps\n",
+               o.imu_csv.c_str(), s.rows, reader.file_has_mag() ? "9-axis" : "6-axis",
+               o.out == "-" ? "stdout" : o.out.c_str(), o.filter.c_str(), o.frame.c_str(),
+               s.skipped_rows, s.rejected_rows, static_cast<unsigned long long>(c.rejected_range),
+               s.mag_missing_rows, static_cast<unsigned long long>(c.reinitialisations),
+               static_cast<unsigned long long>(c.gaps));
+}
+
 void run_estimate(const EstimateOptions& o) {
   eval::NavFrame frame{};
   if (!eval::parse_nav_frame(o.frame, frame)) {
@@ -36,43 +68,31 @@ void run_estimate(const EstimateOptions& o) {
   }
   est::FilterConfig cfg;
   cfg.declination_rad = o.declination_deg * std::numbers::pi / 180.0;
-  require_filter_name(fail, "--filter", o.filter);
-  std::optional<est::AnyFilter> filter = est::AnyFilter::make(o.filter, cfg);
+  require_filter_name(fail, "--filter", o.filter, FilterSet::kWithOffline);
 
   eval::ImuCsvReader reader;
   if (auto s = reader.open(o.imu_csv); !s) fail(1, s.error());
   // Open the output only once the input header is good, so a bad input leaves no file behind.
   eval::AttitudeCsvWriter writer;
   if (auto s = writer.open(o.out); !s) fail(3, s.error());
+  const auto write = [&](const eval::AttitudeRow& r) {
+    if (auto s = writer.write(r); !s) fail(3, s.error());
+  };
 
-  eval::FilterRunner runner(std::move(*filter), frame);
-  eval::ImuCsvRow row;
-  while (true) {
-    host::Expected<bool> got = reader.next(row);
-    if (!got) {
-      (void)writer.close();
-      if (o.out != "-") std::remove(o.out.c_str());  // no half-written output for a bad input
-      fail(1, got.error());
-    }
-    if (!*got) break;
-    if (auto s = writer.write(runner.step(row)); !s) fail(3, s.error());
+  if (eval::is_offline(o.filter)) {
+    // The smoother needs the whole file before its first output row.
+    eval::SmootherRunner runner(cfg, frame);
+    read_rows(reader, writer, o.out, [&](const eval::ImuCsvRow& row) { runner.add(row); });
+    runner.finish();
+    for (std::size_t i = 0; i < runner.rows(); ++i) write(runner.row(i));
+    if (auto s = writer.close(); !s) fail(3, s.error());
+    print_summary(o, reader, runner.stats(), runner.counters());
+    return;
   }
+  eval::FilterRunner runner(*est::AnyFilter::make(o.filter, cfg), frame);
+  read_rows(reader, writer, o.out, [&](const eval::ImuCsvRow& row) { write(runner.step(row)); });
   if (auto s = writer.close(); !s) fail(3, s.error());
-
-  if (!o.quiet) {
-    const eval::RunStats& s = runner.stats();
-    const est::Counters& c = runner.filter().counters();
-    std::fprintf(stderr,
-                 "ahrs estimate: %s: %zu rows (%s) -> %s, filter %s, frame %s; %zu non-finite "
-                 "rows skipped, %zu rejected by the filter, %zu without magnetometer; "
-                 "%llu re-initialisations, %llu gaps\n",
-                 o.imu_csv.c_str(), s.rows, reader.file_has_mag() ? "9-axis" : "6-axis",
-                 o.out == "-" ? "stdout" : o.out.c_str(),
-                 std::string(runner.filter().name()).c_str(), o.frame.c_str(), s.skipped_rows,
-                 s.rejected_rows, s.mag_missing_rows,
-                 static_cast<unsigned long long>(c.reinitialisations),
-                 static_cast<unsigned long long>(c.gaps));
-  }
+  print_summary(o, reader, runner.stats(), runner.filter().counters());
 }
 
 }  // namespace
@@ -85,9 +105,10 @@ void add_estimate_command(CLI::App& app) {
       "mz; .csv.gz accepted) and write one attitude row per input row");
   cmd->add_option("--imu-csv", opts->imu_csv, "Input IMU CSV file (.csv or .csv.gz)")->required();
   std::string filter_help = "Filter: ";
-  for (std::string_view n : est::AnyFilter::names()) {
+  for (std::string_view n : eval::filter_names()) {
     filter_help += std::string(n) + (n == est::AnyFilter::kDefaultName ? " (default) " : " ");
   }
+  filter_help += "(mekf-smooth: offline forward-backward smoother, reads the whole file first)";
   cmd->add_option("--filter", opts->filter, filter_help);
   cmd->add_option("--frame", opts->frame,
                   "Navigation frame of the output quaternion and angles: ned (default) or enu");

@@ -9,8 +9,8 @@
 #include <thread>
 #include <vector>
 
-#include "ahrs/est/filters.hpp"
 #include "ahrs/eval/broad.hpp"
+#include "ahrs/eval/runner.hpp"
 #include "commands.hpp"
 
 namespace ahrs::app {
@@ -31,16 +31,17 @@ std::string triple(const eval::RmseDeg& r) {
   return buf;
 }
 
-// The filters to score, each once, in the order given; "all" or none given: every filter.
+// The filters to score, each once, in the order given; "all" or none given: every name of
+// eval::filter_names() (the offline smoother included).
 std::vector<std::string> selected_filters(const std::vector<std::string>& given) {
   constexpr std::string_view kAll[] = {"all"};
-  const auto all = est::AnyFilter::names();
+  const auto all = eval::filter_names();
   std::vector<std::string> filters;
   auto add = [&](std::string_view f) {
     if (std::find(filters.begin(), filters.end(), f) == filters.end()) filters.emplace_back(f);
   };
   for (const std::string& f : given) {
-    require_filter_name(fail, "--filter", f, kAll);
+    require_filter_name(fail, "--filter", f, FilterSet::kWithOffline, kAll);
     if (f != "all") {
       add(f);
       continue;
@@ -82,8 +83,9 @@ ScoreTable score_trials(const std::vector<std::string>& paths,
     }
   };
   std::vector<std::thread> threads;
-  for (unsigned j = 0; j < std::min<std::size_t>(std::clamp(jobs, 1u, 64u), paths.size()); ++j)
+  for (unsigned j = 0; j < std::min<std::size_t>(std::clamp(jobs, 1u, 64u), paths.size()); ++j) {
     threads.emplace_back(worker);
+  }
   for (std::thread& t : threads) t.join();
   for (const std::string& e : errors) {
     if (!e.empty()) fail(1, e);
@@ -102,7 +104,7 @@ std::vector<eval::RmseDeg> filter_means(const ScoreTable& scores, std::size_t n_
   return means;
 }
 
-// The table on stdout: a row per trial, the means, the published figures and notes.
+// The table on stdout: a row per trial and the means.
 void print_table(const EvalOptions& o, const std::vector<std::string>& filters,
                  const ScoreTable& scores, const std::vector<eval::RmseDeg>& means) {
   std::printf("BROAD evaluation: %zu trials in %s\n", scores.size(), o.broad_dir.c_str());
@@ -119,7 +121,12 @@ void print_table(const EvalOptions& o, const std::vector<std::string>& filters,
   std::snprintf(label, sizeof label, "mean (%zu trials)", scores.size());
   std::printf("%-44s", label);
   for (const eval::RmseDeg& m : means) std::printf("  %-22s", triple(m).c_str());
-  std::printf("\n\npublished filters, mean over the same ten trials (BROAD README):\n");
+  std::printf("\n");
+}
+
+// The published figures and notes, after the table.
+void print_notes(const ScoreTable& scores) {
+  std::printf("\npublished filters, mean over the same ten trials (BROAD README):\n");
   for (const eval::PublishedResult& p : eval::published_results()) {
     std::printf("  %-42s%s\n", std::string(p.filter).c_str(), triple(p.mean).c_str());
   }
@@ -168,6 +175,7 @@ void run_eval(const EvalOptions& o) {
   const ScoreTable scores = score_trials(*paths, filters, o.jobs);
   const std::vector<eval::RmseDeg> means = filter_means(scores, filters.size());
   print_table(o, filters, scores, means);
+  print_notes(scores);
   if (!o.csv.empty()) write_scores_csv(o.csv, filters, scores, means);
 }
 
@@ -180,8 +188,10 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--broad", opts->broad_dir,
                   "Directory of BROAD trial files (default ../shared/data/broad, relative to the "
                   "current directory: run from the project root)");
-  cmd->add_option("--filter", opts->filters,
-                  "Filter to score (repeatable): mekf, paper, gyro or all (default all)");
+  std::string filter_help = "Filter to score (repeatable): ";
+  for (std::string_view n : eval::filter_names()) filter_help += std::string(n) + ", ";
+  filter_help += "or all (default all)";
+  cmd->add_option("--filter", opts->filters, filter_help);
   cmd->add_option("--csv", opts->csv, "Also write the scores as CSV to this file");
   cmd->add_option("--jobs,-j", opts->jobs, "Trials scored in parallel (default 2)");
   cmd->callback([opts] { run_eval(*opts); });

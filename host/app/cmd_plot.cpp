@@ -86,7 +86,8 @@ void run_plot(const PlotOptions& o) {
     fail(2, "--frame: '" + o.frame + "' is not ned or enu");
   std::vector<std::string> filters = o.filters;
   if (filters.empty()) filters = {"gyro", std::string(est::AnyFilter::kDefaultName)};
-  for (const std::string& f : filters) require_filter_name(fail, "--filter", f);
+  for (const std::string& f : filters)
+    require_filter_name(fail, "--filter", f, FilterSet::kStreaming);
   const std::string script = find_script(o.script);
 
   const auto data = eval::read_imu_csv(o.imu_csv);

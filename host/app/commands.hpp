@@ -12,7 +12,8 @@
 #include <string_view>
 #include <vector>
 
-#include "ahrs/est/filters.hpp"
+#include "ahrs/est/any_filter.hpp"
+#include "ahrs/eval/runner.hpp"
 #include "ahrs/host/expected.hpp"
 
 namespace ahrs::app {
@@ -36,13 +37,19 @@ class Failure {
   const char* command_;
 };
 
-/// The one check of a filter name given on the command line: unless `name` is a filter (or one
-/// of `extra`, e.g. "all"), fails with exit code 2 and
-/// "FLAG: unknown filter 'NAME' (valid: [extra, ]mekf, paper, gyro)".
+/// Which filters a command can run: the streaming ones (est::AnyFilter), or those and the
+/// offline smoother (eval::filter_names(): + mekf-smooth), for commands that read a whole file.
+enum class FilterSet { kStreaming, kWithOffline };
+
+/// The one check of a filter name given on the command line: unless `name` is a filter of `set`
+/// (or one of `extra`, e.g. "all"), fails with exit code 2 and
+/// "FLAG: unknown filter 'NAME' (valid: [extra, ]mekf, paper, gyro[, mekf-smooth])".
 inline void require_filter_name(const Failure& fail, std::string_view flag, std::string_view name,
-                                std::span<const std::string_view> extra = {}) {
+                                FilterSet set, std::span<const std::string_view> extra = {}) {
   std::vector<std::string_view> valid(extra.begin(), extra.end());
-  for (std::string_view n : est::AnyFilter::names()) valid.push_back(n);
+  const auto names =
+      set == FilterSet::kWithOffline ? eval::filter_names() : est::AnyFilter::names();
+  valid.insert(valid.end(), names.begin(), names.end());
   if (std::find(valid.begin(), valid.end(), name) != valid.end()) return;
   fail(2, std::string(flag) + ": " + host::unknown_name_message("filter", name, valid));
 }

@@ -57,6 +57,20 @@ std::uint64_t SysTickClock::DoNowUs() const {
   return ms * 1000 + elapsed / (cycles_per_us_ == 0 ? 1 : cycles_per_us_);
 }
 
+MaskedTime begin_masked_time() {
+  constexpr std::uint32_t kPendStSet = 1u << 26;
+  const Reg<> icsr{0xE000'ED04};
+  (void)systick::kCtrl.read();  // clear COUNTFLAG: only wraps from here on count
+  return MaskedTime{.tick_pending = (icsr.read() & kPendStSet) != 0};
+}
+
+void end_masked_time(MaskedTime started, std::uint32_t wraps_seen) {
+  if (g_systick == nullptr || wraps_seen == 0) return;
+  // The pending interrupt will count one wrap, unless it was pending for an earlier one.
+  const std::uint32_t missed = started.tick_pending ? wraps_seen : wraps_seen - 1;
+  g_systick->ms_ = g_systick->ms_ + missed;
+}
+
 // ---------------------------------------------------------------------------------------------
 bool Tim2SampleTimer::tim2_counts() {
   rcc::kApb1enr.set(rcc::Apb1enr::kTim2);
@@ -81,9 +95,10 @@ Status Tim2SampleTimer::DoStart(std::uint32_t rate_hz, hal::TickHandler& handler
   phase_ = 0;
   window_ticks_ = 0;
   window_ms_ = 0;
-  // A window of >= 100 ms and >= 2 periods, so that the expected count is >= 2.
-  window_len_ms_ = 2000 / rate_hz > 100 ? 2000 / rate_hz : 100;
-  window_expected_ = static_cast<std::uint32_t>(std::uint64_t{rate_hz} * window_len_ms_ / 1000);
+  // A window of >= 200 ms and >= 20 periods: the phase of the window moves the count by one,
+  // 5 % at most, well inside the +-20 % the check allows.
+  window_len_ms_ = 20'000 / rate_hz > 200 ? 20'000 / rate_hz : 200;
+  window_expected_ = rate_hz * window_len_ms_ / 1000;  // <= 10 kHz x 20 s: fits 32 bits
   g_tim2 = this;
 
   if (!tim2_counts()) {
@@ -94,7 +109,7 @@ Status Tim2SampleTimer::DoStart(std::uint32_t rate_hz, hal::TickHandler& handler
     return Status::Ok();
   }
   fallback_ = Fallback::kNone;
-  const std::uint32_t reload = tree_.tim_apb1_hz() / rate_hz;
+  const std::uint32_t reload = current_clocks().tim_apb1_hz() / rate_hz;
   if (reload < 2) return StatusCode::kInvalidArgument;
   kTim2.psc().write(0);
   kTim2.arr().write(reload - 1);
@@ -153,7 +168,9 @@ void Tim2SampleTimer::on_millisecond() {
     const std::uint32_t seen = window_ticks_;
     window_ticks_ = 0;
     window_ms_ = 0;
-    if (2 * seen < window_expected_ || seen > 2 * window_expected_ + 1) {
+    // A rate off by more than 20 % (e.g. TIM2 clocked from something else than the tree says)
+    // would mislabel the time of every sample: the host takes dt from the configured rate.
+    if (5 * seen < 4 * window_expected_ || 5 * seen > 6 * window_expected_ + 5) {
       bad_window_ticks_ = seen;
       switch_to_systick(Fallback::kWrongRate);
     }

@@ -260,7 +260,7 @@ host::Expected<std::unique_ptr<FrameSource>> open_can_source(const std::string& 
                                                              std::uint16_t base_id, bool wait) {
   if (!ahrs::CanLayout{base_id}.validate().ok()) {
     return host::Error{StatusCode::kOutOfRange,
-                       "CAN base ID out of range (base + 5 must be <= 0x7FF)"};
+                       "CAN base ID out of range (base + 9 must be <= 0x7FF)"};
   }
   auto s = std::make_unique<CanSource>(interface, base_id);
   if (auto started = s->start(wait); !started) return started.error();

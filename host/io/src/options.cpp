@@ -103,8 +103,8 @@ std::vector<RunOption> make_table() {
                .name = "can_base_id",
                .flag = "--can-base-id",
                .commands = kAll,
-               .help = "first of the board's six 11-bit CAN IDs",
-               .range = {0, 0x7FA},
+               .help = "first of the board's ten 11-bit CAN IDs",
+               .range = {0, 0x7F6},
                .binding = OptionRef<std::uint16_t>(
                    [](RunOptions & o) -> auto& { return pipe(o).can_layout.base_id; }),
                .hex = true});

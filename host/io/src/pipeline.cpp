@@ -26,7 +26,7 @@ host::Expected<Pipeline> Pipeline::create(const PipelineConfig& config) {
   }
   if (!config.can_layout.validate().ok()) {
     return host::Error{StatusCode::kOutOfRange,
-                       "CAN base ID leaves no room for six 11-bit IDs (base + 5 must be <= 0x7FF)"};
+                       "CAN base ID leaves no room for ten 11-bit IDs (base + 9 must be <= 0x7FF)"};
   }
   auto filter = est::AnyFilter::make(config.filter, config.filter_config);
   if (!filter) {
@@ -61,7 +61,7 @@ void Pipeline::on_bytes(std::int64_t t_us, std::span<const char> bytes) {
   ahrs::Message m;
   while (decoder_.poll(bytes, m)) {
     if (m.kind == ahrs::MessageKind::kStatus) {
-      handle_status(m.status);
+      handle_status(m.status, true);
     } else {
       const InputForm form =
           m.frame.form == ahrs::FrameForm::kPaper ? InputForm::kPaper : InputForm::kChecked;
@@ -80,10 +80,14 @@ void Pipeline::on_can(std::int64_t t_us, const hal::CanFrame& frame, bool error_
     ++stats_.can_foreign;
     return;
   }
+  if (ahrs::is_command_id(layout, frame.id)) {
+    ++stats_.can_command;
+    return;
+  }
   const ahrs::CanFrame f = hal::to_proto(frame);
   if (ahrs::is_status_id(layout, frame.id)) {
     if (ahrs::unpack_status(layout, f, can_status_).ok()) {
-      handle_status(can_status_);
+      handle_status(can_status_, frame.id == layout.status_id(2));
     } else {
       ++stats_.can_status_bad;
     }
@@ -104,8 +108,9 @@ void Pipeline::finish() {
   clock_.finish();
 }
 
-void Pipeline::handle_status(const ahrs::BoardStatus& s) {
+void Pipeline::handle_status(const ahrs::BoardStatus& s, bool flags_seen) {
   ++stats_.status_messages;
+  if (flags_seen && s.sample_gap) ++stats_.board_gaps;
   board_status_ = s;
   if (cfg_.adopt_board_rate && s.sample_rate_hz > 0 &&
       static_cast<double>(s.sample_rate_hz) != clock_.rate_hz()) {

@@ -18,7 +18,9 @@ using host::Range;
 using host::TomlTable;
 using sim::TriadErrors;
 
-constexpr std::array<std::string_view, 3> kScenarioNames = {"still", "turn", "cart"};
+// In the order of sim::ScenarioKind.
+constexpr std::array<std::string_view, 6> kScenarioNames = {
+    "still", "turn", "cart", "fast-rotation", "carried-magnet", "tapping"};
 constexpr Range kPositive{0, 1e308, /*lo_open=*/true};
 constexpr Range kNonNegative{0, 1e308};
 
@@ -112,6 +114,8 @@ Expected<void> read_top_level(const TomlTable& root, SimOptions& opt) {
   return root.get_choice("scenario", kScenarioNames, kind)
       .and_then([&]() -> Expected<void> {
         sc.kind = static_cast<sim::ScenarioKind>(kind);
+        // The scenario's sensor defaults; the file's sensor keys are read after them.
+        if (root.has("scenario")) sim::apply_scenario_defaults(sc.kind, opt.sensors);
         if (!root.has("seed")) return {};
         auto s = root.get("seed", seed);
         if (s) {
@@ -122,6 +126,40 @@ Expected<void> read_top_level(const TomlTable& root, SimOptions& opt) {
       })
       .and_then([&] { return root.get("g_mps2", sc.g_mps2); })
       .and_then([&] { return root.get("heading_deg", sc.heading_deg); });
+}
+
+// [fast_rotation], [carried_magnet], [tapping]: the motions of the failure-class scenarios.
+Expected<void> read_failure_classes(const TomlTable& root, sim::ScenarioConfig& sc) {
+  return read_table(root, "fast_rotation", {"bursts", "peak_dps", "burst_s", "rest_s", "lead_in_s"},
+                    [&](const TomlTable& t) {
+                      return t.get("bursts", sc.bursts, Range{0, 1e6})
+                          .and_then([&] { return t.get("peak_dps", sc.burst_peak_dps); })
+                          .and_then([&] { return t.get("burst_s", sc.burst_s, kPositive); })
+                          .and_then([&] { return t.get("rest_s", sc.burst_rest_s, kNonNegative); })
+                          .and_then([&] { return t.get("lead_in_s", sc.lead_in_s); });
+                    })
+      .and_then([&] {
+        return read_table(root, "carried_magnet",
+                          {"start_s", "duration_s", "fraction", "lead_in_s", "lead_out_s"},
+                          [&](const TomlTable& t) {
+                            return t.get("start_s", sc.magnet_start_s)
+                                .and_then([&] { return t.get("duration_s", sc.magnet_s); })
+                                .and_then([&] { return t.get("fraction", sc.magnet_fraction); })
+                                .and_then([&] { return t.get("lead_in_s", sc.lead_in_s); })
+                                .and_then([&] { return t.get("lead_out_s", sc.lead_out_s); });
+                          });
+      })
+      .and_then([&] {
+        return read_table(
+            root, "tapping", {"period_s", "accel_mps2", "duration_s", "lead_in_s", "lead_out_s"},
+            [&](const TomlTable& t) {
+              return t.get("period_s", sc.tap_period_s, Range{0.01, 1e308, /*lo_open=*/true})
+                  .and_then([&] { return t.get("accel_mps2", sc.tap_mps2); })
+                  .and_then([&] { return t.get("duration_s", sc.tapping_s); })
+                  .and_then([&] { return t.get("lead_in_s", sc.lead_in_s); })
+                  .and_then([&] { return t.get("lead_out_s", sc.lead_out_s); });
+            });
+      });
 }
 
 Expected<void> read_motion(const TomlTable& root, sim::ScenarioConfig& sc) {
@@ -155,6 +193,7 @@ Expected<void> read_motion(const TomlTable& root, sim::ScenarioConfig& sc) {
                   .and_then([&] { return t.get("pitch_jitter_deg", sc.pitch_jitter_deg); });
             });
       })
+      .and_then([&] { return read_failure_classes(root, sc); })
       .and_then([&] {
         return read_table(
             root, "field", {"strength_gauss", "dip_deg", "declination_deg"},
@@ -180,8 +219,9 @@ host::Expected<void> load_scenario_file(const std::string& path, SimOptions& opt
   const TomlTable root = doc->root();
   SimOptions o = opt;  // all or nothing
   sim::SensorModelConfig& sm = o.sensors;
-  auto s = root.only({"scenario", "seed", "g_mps2", "heading_deg", "still", "turn", "cart", "field",
-                      "gyro", "accel", "mag", "mounting"})
+  auto s = root.only({"scenario", "seed", "g_mps2", "heading_deg", "still", "turn", "cart",
+                      "fast_rotation", "carried_magnet", "tapping", "field", "gyro", "accel", "mag",
+                      "mounting"})
                .and_then([&] { return read_top_level(root, o); })
                .and_then([&] { return read_motion(root, o.scenario); })
                .and_then([&] { return read_sensor(root, kGyroKeys, sm, sm.gyro); })

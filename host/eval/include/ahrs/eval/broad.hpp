@@ -50,8 +50,9 @@ struct TrialScore {
   std::size_t rows = 0;         ///< all rows
 };
 
-/// Runs filter `filter_name` (NED internally, converted to ENU) over `trial` and scores it.
-/// kNotFound for an unknown filter name ("unknown filter 'x' (valid: ...)").
+/// Runs filter `filter_name` (any of filter_names(), runner.hpp; NED internally, converted to
+/// ENU) over `trial` and scores it. kNotFound for an unknown filter name ("unknown filter 'x'
+/// (valid: ...)").
 host::Expected<TrialScore> score_trial(const BroadTrial& trial, std::string_view filter_name,
                                        const est::FilterConfig& cfg);
 
