@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # can-utils on a real vcan0 (label `can`): the standard tools the project's CAN features are
 # checked with work on this kernel's (or user-mode Linux's) SocketCAN.
-#   1. frames sent with cansend come out of `candump -L` exactly (standard, extended, remote,
-#      empty, 8 data bytes);
+#   1. frames sent with cansend come out of `candump -L` exactly (standard, extended, remote
+#      with and without a DLC, empty, 8 data bytes);
 #   2. a candump-format log played with canplayer reaches vcan0 in order, with its timing;
 #   3. cangen bursts are received completely by a filtered candump.
 here=$(cd "$(dirname "$0")" && pwd)
@@ -39,7 +39,8 @@ wait_lines() {
 }
 
 # 1. cansend -> candump -L
-frames=(123#DEADBEEF 1ABCDEF0#55 7FF#R 000# 100#0011223344556677)
+# (456#R3: candump writes a remote frame's DLC after the R; ahrs's candump writer does the same.)
+frames=(123#DEADBEEF 1ABCDEF0#55 7FF#R 456#R3 000# 100#0011223344556677)
 start_dump "$work/dump1.log"
 for f in "${frames[@]}"; do cansend "$can_iface" "$f" || fail "cansend $f"; done
 wait_lines "$work/dump1.log" ${#frames[@]} ||

@@ -7,8 +7,10 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <string>
 #include <system_error>
 
 namespace ahrs::eval {
@@ -46,9 +48,11 @@ FieldParse parse_field(std::string_view s, double& v) {
   const char* end = s.data() + s.size();
   auto [ptr, ec] = std::from_chars(s.data(), end, v, std::chars_format::general);
   if (ec == std::errc::result_out_of_range) {
-    // Overflow or underflow: from_chars leaves v unchanged; treat as non-finite / zero.
+    // Beyond double's range: from_chars leaves v unchanged. Read it as strtod does (the "C"
+    // locale; this program never sets another): +-0 below the range, +-inf above.
     if (ptr != end) return FieldParse::kBad;
-    v = kNaN;
+    const std::string text(s);
+    v = std::strtod(text.c_str(), nullptr);
     return FieldParse::kNumber;
   }
   if (ec != std::errc{} || ptr != end) return FieldParse::kBad;

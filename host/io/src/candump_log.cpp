@@ -123,7 +123,9 @@ void format_candump_line(std::int64_t t_us, std::string_view interface, const ha
   }
   out.push_back('#');
   if (frame.remote) {
+    // candump writes a remote frame's DLC after the R unless it is 0 (can-utils lib.c).
     out.push_back('R');
+    if (frame.dlc > 0) out.push_back(static_cast<char>('0' + (frame.dlc > 8 ? 8 : frame.dlc)));
   } else {
     const std::size_t n = frame.dlc > 8 ? 8 : frame.dlc;
     for (std::size_t i = 0; i < n; ++i) {

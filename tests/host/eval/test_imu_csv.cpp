@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <string>
 
@@ -230,6 +231,29 @@ TEST_F(ImuCsvTest, NonIncreasingTimeNamesLine) {
                                                          "0.25,1,2,3,4,5,6,7,8,9\n"),
                f);
   EXPECT_NE(back.find(":3: time 0.25 s does not increase"), std::string::npos) << back;
+}
+
+// Found by fuzz_imu_csv (crash inputs tests/fuzz/corpus/fuzz_imu_csv/underflow, overflow): a
+// number beyond double's range read as NaN, so "1e-400" (zero to any sensor) made its row
+// non-finite and the filter dropped it. It reads as strtod reads it: +-0 below the range,
+// +-inf above.
+TEST_F(ImuCsvTest, NumbersBeyondDoubleRangeReadAsStrtodReadsThem) {
+  const std::string path = write("range.csv",
+                                 "t,ax,ay,az,gx,gy,gz\n"
+                                 "0,1e-400,-1e-400,0,0,0,0\n"
+                                 "1,1e400,-1e999,0,0,0,0\n");
+  ImuCsvFile f;
+  ASSERT_EQ(read_all(path, f), "");
+  ASSERT_EQ(f.rows.size(), 2u);
+  EXPECT_EQ(f.rows[0].accel_mps2[0], 0.0);
+  EXPECT_FALSE(std::signbit(f.rows[0].accel_mps2[0]));
+  EXPECT_EQ(f.rows[0].accel_mps2[1], 0.0);
+  EXPECT_TRUE(std::signbit(f.rows[0].accel_mps2[1]));
+  EXPECT_TRUE(f.rows[0].finite);
+  EXPECT_EQ(f.rows[1].accel_mps2[0], std::numeric_limits<double>::infinity());
+  EXPECT_EQ(f.rows[1].accel_mps2[1], -std::numeric_limits<double>::infinity());
+  EXPECT_FALSE(f.rows[1].finite);
+  EXPECT_EQ(f.stats.non_finite_rows, 1u);
 }
 
 TEST_F(ImuCsvTest, NanAndEmptyRowsAreReturnedAndCounted) {

@@ -111,6 +111,31 @@ TEST(CandumpLog, ExtendedRemoteErrorAndFdLines) {
   EXPECT_EQ(line, "(0000000001.000001) can0 20000004#0000000000000000\n");
 }
 
+// Found by fuzz_candump_log (crash input tests/fuzz/corpus/fuzz_candump_log/remote_dlc): candump
+// writes a remote frame's DLC after the R ("123#R5", can-utils lib.h), the parser read it, the
+// writer dropped it, so a recorded remote frame came back with dlc 0.
+TEST(CandumpLog, RemoteFrameKeepsItsDlcBothWays) {
+  CandumpRecord r;
+  ASSERT_EQ(parse_candump_line("(1.000001) can0 123#R5", r), CandumpParse::kOk);
+  EXPECT_TRUE(r.frame.remote);
+  EXPECT_EQ(r.frame.dlc, 5);
+  std::string line;
+  format_candump_line(r.t_us, r.interface, r.frame, r.error_frame, line);
+  EXPECT_EQ(line, "(0000000001.000001) can0 123#R5\n");
+  CandumpRecord back;
+  ASSERT_EQ(parse_candump_line(std::string_view(line).substr(0, line.size() - 1), back),
+            CandumpParse::kOk);
+  EXPECT_EQ(back.frame, r.frame);
+
+  hal::CanFrame zero;  // dlc 0: a bare R, as candump writes it
+  zero.id = 0x12345678;
+  zero.extended = true;
+  zero.remote = true;
+  line.clear();
+  format_candump_line(2000000, "vcan0", zero, false, line);
+  EXPECT_EQ(line, "(0000000002.000000) vcan0 12345678#R\n");
+}
+
 // A handler that keeps everything it is given.
 struct Collect final : ChunkHandler {
   std::vector<std::pair<std::int64_t, std::string>> bytes;
