@@ -39,7 +39,9 @@ ahrs_add_script_test(can_utils_on_vcan
 ahrs_add_gtest(socketcan_vcan_test SOURCES test_socketcan_vcan.cpp LABELS can TIMEOUT 60)
 
 # Runs every `can` test of this build tree on a real vcan0: directly where this kernel has vcan,
-# else inside user-mode Linux. A failure inside fails this test, and its output shows here.
+# else inside user-mode Linux. A failure inside fails this test, and its output shows here; so
+# does a test inside that did not run (skipped): there vcan0 is guaranteed, nothing may skip
+# (scripts/ctest-no-skip).
 # The inner ctest reads the whole tree through a CTestTestfile of its own directory, so that its
 # Testing/ logs do not clobber those of the outer ctest that runs at the same time.
 set(_can_run_dir ${CMAKE_CURRENT_BINARY_DIR}/can-run)
@@ -48,6 +50,7 @@ file(WRITE ${_can_run_dir}/CTestTestfile.cmake
      "subdirs(\"${CMAKE_BINARY_DIR}\")\n")
 add_test(NAME can_tests_on_vcan
   COMMAND ${AHRS_UML_RUNNER} --timeout ${AHRS_CAN_RUN_TIMEOUT} --
+          ${PROJECT_SOURCE_DIR}/scripts/ctest-no-skip
           ${CMAKE_CTEST_COMMAND} --test-dir ${_can_run_dir} -L "^can$" --output-on-failure
           --no-tests=error --timeout ${AHRS_CAN_TEST_TIMEOUT})
 math(EXPR _can_outer_timeout "${AHRS_CAN_RUN_TIMEOUT} + 60")

@@ -211,18 +211,39 @@ TEST(SerialSessionPty, MasterClosedAndReopenedTheProgramResumesAndCountsTheGap) 
   EXPECT_TRUE(reported_back);
 }
 
+// The N of "/dev/pts/N", -1 for anything else.
+int pty_number(const std::string& slave_path) {
+  const std::string prefix = "/dev/pts/";
+  if (slave_path.rfind(prefix, 0) != 0) return -1;
+  try {
+    return std::stoi(slave_path.substr(prefix.size()));
+  } catch (const std::exception&) {
+    return -1;
+  }
+}
+
 // A new pty that gets `slave_path` (the number a closed pty left). The kernel hands out the lowest
-// free number, so this is the next pty made, unless a test running in parallel takes it first:
-// then keep trying (holding the others) until that one frees it again. Null after 10 s.
+// free number, so this is the next pty made, unless another program (a test running in parallel)
+// takes it first: then wait until that program frees it, holding the ptys we get with lower
+// numbers (so the kernel moves past them) and giving back the ones with higher numbers. The wait
+// is bounded by the longest a test of this suite holds a pty (an end-to-end run, about 2 min);
+// null after that, which fails the caller (never a skip: the check would silently not be made).
 std::unique_ptr<PtyMaster> pty_numbered(const std::string& slave_path) {
-  std::vector<std::unique_ptr<PtyMaster>> others;
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (std::chrono::steady_clock::now() < end && others.size() < 64) {
+  const int wanted = pty_number(slave_path);
+  if (wanted < 0) return nullptr;
+  std::vector<std::unique_ptr<PtyMaster>> lower;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(180);
+  while (std::chrono::steady_clock::now() < end && lower.size() < 256) {
     auto m = std::make_unique<PtyMaster>();
     if (!m->open(false).ok()) return nullptr;
-    if (m->slave_path() == slave_path) return m;
-    others.push_back(std::move(m));
-    std::this_thread::sleep_for(std::chrono::milliseconds(150));  // 64 tries span the 10 s
+    const int got = pty_number(m->slave_path());
+    if (got == wanted) return m;
+    if (got < wanted) {
+      lower.push_back(std::move(m));
+      continue;  // the next one is higher: try again at once
+    }
+    m.reset();  // higher: the wanted number is still taken; give this one back and wait
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   return nullptr;
 }
@@ -253,13 +274,14 @@ TEST(SerialPortPty, ReopenRefusesAReusedPtyNumberAndFollowsARemadeLink) {
   ASSERT_TRUE(direct.reopen().ok()) << direct.error_text();
 
   m1.reset();  // the board ends; a stale link stays behind (the board was killed)
+  // Another pty takes the number at once (the race with other programs making ptys is shortest).
+  auto m2 = pty_numbered(number);
+  ASSERT_NE(m2, nullptr) << "could not get " << number << " again within 3 min";
   std::array<std::byte, 64> buf{};
   for (SerialPort* p : {&direct, &linked}) {
     EXPECT_EQ(p->read(buf, 1000).status().code(), StatusCode::kUnavailable) << p->path();
     p->close();
   }
-  auto m2 = pty_numbered(number);
-  if (m2 == nullptr) GTEST_SKIP() << "could not get " << number << " again within 10 s";
 
   // Through the bare number and through the stale link: refused, and the new pty is left alone.
   for (SerialPort* p : {&direct, &linked}) {
@@ -294,10 +316,10 @@ TEST(SerialSessionPty, AHostWhoseBoardEndedDoesNotTakeTheNextPtyWithThatNumber) 
     ASSERT_TRUE(got);
   }
   m1.reset();
-  ASSERT_TRUE(live.step_until([&] { return !live.s->source().link().up; }));
-
+  // Another pty takes the number at once (the race with other programs making ptys is shortest).
   auto m2 = pty_numbered(number);
-  if (m2 == nullptr) GTEST_SKIP() << "could not get " << number << " again within 10 s";
+  ASSERT_NE(m2, nullptr) << "could not get " << number << " again within 3 min";
+  ASSERT_TRUE(live.step_until([&] { return !live.s->source().link().up; }));
   // Another program's board writes to its new pty; the host keeps retrying (back-off up to 2 s)
   // but never opens it, so none of those frames reach it and the pty stays free for its owner.
   const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(1500);

@@ -47,8 +47,11 @@ void send_set(SocketCan& tx, const ahrs::CanLayout& layout, std::uint16_t counte
 TEST(SocketCan, MissingInterfaceIsAClearError) {
   SocketCan can;
   const Status s = can.open("nosuchcan7");
-  if (s.code() == StatusCode::kUnavailable) {
-    GTEST_SKIP() << "no SocketCAN in this kernel: " << can.error_text();
+  if (s.code() == StatusCode::kUnavailable && !::ahrs::test::vcan_required()) {
+    // A kernel without CAN: that too must be a clear error (no skip; the CAN runner demands
+    // SocketCAN and then only the answer below is right).
+    EXPECT_NE(can.error_text().find("no SocketCAN"), std::string::npos) << can.error_text();
+    return;
   }
   EXPECT_EQ(s.code(), StatusCode::kNotFound);
   EXPECT_NE(can.error_text().find("no such CAN interface nosuchcan7"), std::string::npos);

@@ -11,6 +11,7 @@
 #include <string>
 #include <thread>
 
+#include "../../../integration/vcan_env.hpp"
 #include "ahrs/can_layout.hpp"
 #include "ahrs/hal/posix/socketcan.hpp"
 #include "board_sim.hpp"
@@ -19,13 +20,17 @@ namespace ahrs {
 namespace {
 
 TEST(BoardSimCan, SampleSetsAndStatusOnVcan) {
+  // Skips only where this kernel has no vcan at all and no CAN runner demands one; an interface
+  // that exists but cannot be opened is a failure.
+  AHRS_REQUIRE_VCAN();
+  const std::string iface = test::can_test_iface();
   hal::posix::SocketCan rx;
-  if (!rx.open("vcan0").ok()) GTEST_SKIP() << "no vcan0: " << rx.error_text();
+  ASSERT_TRUE(rx.open(iface).ok()) << rx.error_text();
 
   const pid_t pid = ::fork();
   if (pid == 0) {
     std::string bin = AHRS_BOARD_SIM;
-    std::string a[] = {"--scenario", "still",      "--can", "vcan0",  "--can-base-id",
+    std::string a[] = {"--scenario", "still",      "--can", iface,    "--can-base-id",
                        "0x120",      "--duration", "2.5",   "--rate", "100"};
     char* argv[] = {bin.data(),  a[0].data(), a[1].data(), a[2].data(), a[3].data(), a[4].data(),
                     a[5].data(), a[6].data(), a[7].data(), a[8].data(), a[9].data(), nullptr};
