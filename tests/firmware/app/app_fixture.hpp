@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "../board_wiring.hpp"
 #include "../decoded_text.hpp"
 #include "ahrs/fw/app.hpp"
 #include "ahrs/gpadc.hpp"
@@ -34,9 +35,10 @@ struct FakeBoard {
   FakeBoard() {
     spi.attach(0, adc0);
     spi.attach(1, adc1);
+    // Inputs wired as the schematic says, not as the firmware's map says (board_wiring.hpp).
     for (std::size_t ch = 0; ch < kChannelCount; ++ch) {
-      const auto& e = fw::kBoardChannelMap.entries[ch];
-      (e.chip == 0 ? adc0 : adc1).set_input(e.input, channel_volts(ch));
+      const SchematicPin& pin = kSchematicWiring[ch];
+      (pin.chip == 0 ? adc0 : adc1).set_input(pin.input, channel_volts(ch));
     }
   }
   fw::AppHal hal(bool with_uart = true, bool with_can = false) {

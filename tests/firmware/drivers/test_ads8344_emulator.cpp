@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 
+#include "../board_wiring.hpp"
 #include "ahrs/fw/ads8344.hpp"
 #include "ahrs/sim/ads8344_emulator.hpp"
 #include "ahrs/sim/spi_slave.hpp"
@@ -193,12 +194,22 @@ TEST_F(Ads8344Emulated, BoardPairReadsTheChannelMap) {
   ASSERT_TRUE(rep.status.ok());
   EXPECT_EQ(rep.failed_chips, 0);
   EXPECT_EQ(rep.railed_channels, 0);
+  // Each channel reads the input the schematic wires to it (board_wiring.hpp, not the map).
   for (std::size_t ch = 0; ch < kChannelCount; ++ch) {
-    const auto& e = fw::kBoardChannelMap.entries[ch];
-    EXPECT_EQ(s.codes[ch], emu(e.chip).code_for(volts(e.chip, e.input))) << "channel " << ch;
+    const test::SchematicPin& pin = test::kSchematicWiring[ch];
+    EXPECT_EQ(s.codes[ch], emu(pin.chip).code_for(volts(pin.chip, pin.input))) << "channel " << ch;
   }
   EXPECT_EQ(bus_.bytes_clocked(), fw::AdcPair::kBytesPerSampleSet);
   EXPECT_EQ(fw::AdcPair::kBytesPerSampleSet, 29u);
+}
+
+TEST(BoardChannelMap, IsTheSchematicWiring) {
+  for (std::size_t ch = 0; ch < kChannelCount; ++ch) {
+    EXPECT_EQ(fw::kBoardChannelMap.entries[ch].chip, test::kSchematicWiring[ch].chip)
+        << "channel " << ch;
+    EXPECT_EQ(fw::kBoardChannelMap.entries[ch].input, test::kSchematicWiring[ch].input)
+        << "channel " << ch;
+  }
 }
 
 TEST_F(Ads8344Emulated, MisoStuckHighIsDataLoss) {
