@@ -7,6 +7,7 @@ ended at exit (its whole process group).
 
 import atexit
 import json
+import math
 import os
 import re
 import signal
@@ -153,18 +154,90 @@ def attitude_error(truth, est, skip_s=5.0, match="auto", extra=()):
     return r.returncode, json.loads(r.stdout)
 
 
+def attitude_within(truth, est, max_rmse_deg, max_abs_deg, skip_s=5.0, min_samples=100,
+                    match="auto"):
+    """attitude_error with the limits: (0 within them, 1 outside, summary)."""
+    return attitude_error(truth, est, skip_s=skip_s, match=match, extra=[
+        "--max-rmse-deg", ",".join(str(x) for x in max_rmse_deg),
+        "--max-abs-deg", str(max_abs_deg), "--min-samples", str(min_samples)])
+
+
+def error_text(s):
+    """The summary's RMSE per axis and largest total error, for the log."""
+    r = s["rmse_deg"]
+    return (f"RMSE roll {r['roll']:.3f} pitch {r['pitch']:.3f} yaw {r['yaw']:.3f} deg, largest "
+            f"total error {s['total_max_deg']:.3f} deg")
+
+
 def check_attitude(truth, est, max_rmse_deg, max_abs_deg, skip_s=5.0, min_samples=100,
                    match="auto"):
     """Fails unless the estimate matches the truth within the limits; returns the summary."""
-    rc, s = attitude_error(truth, est, skip_s=skip_s, match=match, extra=[
-        "--max-rmse-deg", ",".join(str(x) for x in max_rmse_deg),
-        "--max-abs-deg", str(max_abs_deg), "--min-samples", str(min_samples)])
-    r = s["rmse_deg"]
-    log(f"attitude vs truth ({s['matched']} samples, match {s['match']}): RMSE roll "
-        f"{r['roll']:.3f} pitch {r['pitch']:.3f} yaw {r['yaw']:.3f} deg, largest total error "
-        f"{s['total_max_deg']:.3f} deg")
+    rc, s = attitude_within(truth, est, max_rmse_deg, max_abs_deg, skip_s, min_samples, match)
+    log(f"attitude vs truth ({s['matched']} samples, match {s['match']}): {error_text(s)}")
     if rc != 0:
         fail("attitude outside the tolerance: " + "; ".join(s["failures"]))
+    return s
+
+
+# The gyro null of a nominal calibration: 2.5 V, mid-scale of the 16-bit ADC. With it in the
+# calibration file the host does not measure the null at start-up, so the simulated gyro's bias
+# (0.35, -0.25, 0.30 deg/s at start, plus its drift; docs/simulated-board.md) stays in the rates:
+# the filter must estimate it. Integration alone drifts by about 10 deg within these runs.
+NOMINAL_GYRO_NULL = (32768, 32768, 32768)
+# The simulated gyro's bias against that null, deg/s: bias + drift * t (the random walk adds
+# about 0.02 deg/s in 40 s).
+SIM_GYRO_BIAS_DPS = (0.35, -0.25, 0.30)
+SIM_GYRO_DRIFT_DPS_PER_S = (0.002, -0.0015, 0.003)
+
+
+def write_biased_calibration(board, path):
+    """The board's calibration (ahrs-board-sim --write-calibration) with the nominal gyro null
+    instead of a start-up measurement (see NOMINAL_GYRO_NULL)."""
+    r = subprocess.run([board, "--write-calibration", path], capture_output=True, text=True,
+                       timeout=30)
+    check(r.returncode == 0 and os.path.exists(path),
+          f"ahrs-board-sim --write-calibration failed: {r.stderr}")
+    with open(path) as f:
+        text = f.read()
+    null = "null = [" + ", ".join(str(c) for c in NOMINAL_GYRO_NULL) + "]"
+    new, n = re.subn(r"(?m)^# null = \[.*$", null + "   # nominal: the bias is left to the filter",
+                     text)
+    check(n == 1, f"no commented gyro null in the calibration written by the board:\n{text}")
+    with open(path, "w") as f:
+        f.write(new)
+
+
+def check_bias_estimate(est, t_end_s, tol_dps, last_rows=100):
+    """The filter's gyro bias estimate (mekf) at the end of the run is the simulated gyro's
+    bias within tol_dps per axis: the attitude is right because the bias was estimated."""
+    import csv
+    with open(est, newline="") as f:
+        rows = list(csv.DictReader(f))
+    check(len(rows) > last_rows, f"{len(rows)} rows")
+    tail = rows[-last_rows:]
+    want = [b + d * t_end_s for b, d in zip(SIM_GYRO_BIAS_DPS, SIM_GYRO_DRIFT_DPS_PER_S)]
+    got = [math.degrees(sum(float(r[k]) for r in tail) / len(tail))
+           for k in ("bias_x", "bias_y", "bias_z")]
+    log(f"gyro bias estimate at the end: {', '.join(f'{g:.3f}' for g in got)} deg/s, simulated "
+        f"{', '.join(f'{w:.3f}' for w in want)} deg/s")
+    bad = [i for i in range(3) if abs(got[i] - want[i]) > tol_dps]
+    check(not bad, f"gyro bias estimate off by more than {tol_dps} deg/s on axes {bad}")
+
+
+def check_gyro_only_fails(ahrs, log_path, cal, truth, max_rmse_deg, max_abs_deg, skip_s=5.0,
+                          match="auto", min_samples=100, workdir_path=None):
+    """The negative control of an attitude check: the same recorded input replayed through the
+    gyro-only filter (no fusion, no bias estimate) must fail the same tolerance, so that the
+    tolerance measures the fusion and not only the integration of the rates."""
+    out = os.path.join(workdir_path or os.path.dirname(log_path), "gyro_only.csv")
+    r = subprocess.run([ahrs, "replay", log_path, "--calibration", cal, "--filter", "gyro",
+                        "--out", out, "--no-progress"], capture_output=True, text=True,
+                       timeout=300)
+    check(r.returncode == 0, f"ahrs replay --filter gyro failed ({r.returncode}): {r.stderr}")
+    rc, s = attitude_within(truth, out, max_rmse_deg, max_abs_deg, skip_s, min_samples, match)
+    log(f"negative control, the same input through --filter gyro: {error_text(s)}")
+    check(rc == 1, "the gyro-only replay passes the attitude tolerance: it does not measure the "
+          "fusion (give the scenario more gyro drift or tighten the tolerance)")
     return s
 
 

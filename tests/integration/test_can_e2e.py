@@ -5,7 +5,9 @@
 
 One board run, three checks:
   live     ahrs-board-sim (cart scenario, --truth) -> vcan0 -> `ahrs run --can vcan0`: every
-           sample set arrives (none lost), and the attitude matches the truth (TOLERANCE_*).
+           sample set arrives (none lost), and the attitude matches the truth (TOLERANCE_* of
+           test_serial_e2e, the gyro bias left to the filter as there); the capture below
+           replayed with `--filter gyro` does not.
   replay   `candump -l vcan0` captured the same traffic; `ahrs replay` of that capture gives the
            same attitude as the live run, sample for sample.
   player   `canplayer` plays the capture onto vcan0 (real time); a second `ahrs run --can vcan0`
@@ -21,7 +23,8 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import e2e  # noqa: E402
-from test_serial_e2e import TOLERANCE_MAX_DEG, TOLERANCE_RMSE_DEG, RATE_HZ, STILL_S  # noqa: E402
+from test_serial_e2e import (BIAS_TOLERANCE_DPS, RATE_HZ, STILL_S, TOLERANCE_MAX_DEG,  # noqa: E402
+                             TOLERANCE_RMSE_DEG)
 
 # Same pipeline, same samples: the outputs may differ only in the last printed digit.
 SAME_Q_TOL = 1e-6
@@ -69,6 +72,8 @@ def main():
     ap.add_argument("--board", required=True)
     ap.add_argument("--ahrs", required=True)
     ap.add_argument("--duration", type=float, default=30.0)
+    ap.add_argument("--filter", default="mekf", help="the live host's filter (gyro: see the "
+                    "test fail)")
     a = ap.parse_args()
     e2e.require_vcan()
     iface = e2e.CAN_IFACE
@@ -77,14 +82,12 @@ def main():
     cal = os.path.join(w, "cal.toml")
     truth = os.path.join(w, "truth.csv")
     live = os.path.join(w, "live.csv")
-    r = e2e.subprocess.run([a.board, "--write-calibration", cal], capture_output=True,
-                           text=True, timeout=30)
-    e2e.check(r.returncode == 0, f"ahrs-board-sim --write-calibration failed: {r.stderr}")
+    e2e.write_biased_calibration(a.board, cal)
 
     # Listeners first (CAN is a broadcast bus): the capture and the live host see every frame.
     dump = e2e.Proc("candump", ["candump", "-l", iface], w, cwd=w)
-    host = e2e.Proc("host", [a.ahrs, "run", "--can", iface, "--calibration", cal, "--out", live,
-                             "--format", "csv"], w)
+    host = e2e.Proc("host", [a.ahrs, "run", "--can", iface, "--calibration", cal, "--filter",
+                             a.filter, "--out", live, "--format", "csv"], w)
     e2e.time.sleep(1.0)
     e2e.check(host.alive(), f"ahrs run ended early: {host.stderr_text()}")
     e2e.check(dump.alive(), f"candump ended early: {dump.stderr_text()}")
@@ -112,8 +115,10 @@ def main():
               f"live: {len(live_rows)} attitude rows, counters {counters[0]}..{counters[-1]}, "
               f"for {truth_rows} sample sets sent: sets missing")
     e2e.check(all(r["lost"] == "0" for r in live_rows), "live: the host reports lost samples")
+    min_samples = int((a.duration - STILL_S - 6) * RATE_HZ)
     e2e.check_attitude(truth, live, TOLERANCE_RMSE_DEG, TOLERANCE_MAX_DEG,
-                       min_samples=int((a.duration - STILL_S - 6) * RATE_HZ), match="counter")
+                       min_samples=min_samples, match="counter")
+    e2e.check_bias_estimate(live, a.duration, BIAS_TOLERANCE_DPS)
 
     # replay of the candump capture
     logs = glob.glob(os.path.join(w, "candump-*.log"))
@@ -129,6 +134,8 @@ def main():
                             "--no-progress"], capture_output=True, text=True, timeout=120)
     e2e.check(r.returncode == 0, f"ahrs replay failed ({r.returncode}): {r.stderr}")
     compare_runs(live_rows, read_est(replay), "replay of the candump capture")
+    e2e.check_gyro_only_fails(a.ahrs, capture, cal, truth, TOLERANCE_RMSE_DEG, TOLERANCE_MAX_DEG,
+                              match="counter", min_samples=min_samples, workdir_path=w)
 
     # canplayer of the capture onto vcan0, decoded by a second live host
     played = os.path.join(w, "played.csv")

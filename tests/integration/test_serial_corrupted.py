@@ -15,7 +15,9 @@ Asserted:
   (b) the host's final summary: checksum rejections == frames damaged in the body (every damage
       is built to break the XOR checksum only), no other rejection cause, garbage bytes == the
       garbage inserted between frames, lost == damaged + dropped frames;
-  (c) the attitude matches the truth within e2e_serial_checked's tolerances.
+  (c) the attitude matches the truth within e2e_serial_checked's tolerances (with the gyro bias
+      left to the filter, as there), and the host's record of the run replayed with
+      `--filter gyro` does not.
 """
 
 import argparse
@@ -28,7 +30,8 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import e2e  # noqa: E402
-from test_serial_e2e import RATE_HZ, STILL_S, TOLERANCE_MAX_DEG, TOLERANCE_RMSE_DEG  # noqa: E402
+from test_serial_e2e import (BIAS_TOLERANCE_DPS, RATE_HZ, STILL_S, TOLERANCE_MAX_DEG,  # noqa: E402
+                             TOLERANCE_RMSE_DEG)
 
 RELAY = os.path.join(e2e.HERE, "serial_corrupt_relay.py")
 FRACTION = 0.05
@@ -60,6 +63,8 @@ def main():
     ap.add_argument("--seed", type=int, default=20261213)
     ap.add_argument("--kinds", default="bitflip,insert,delete,drop",
                     help="the relay's fault kinds (add 'swap' to see the checks fail)")
+    ap.add_argument("--filter", default="mekf", help="the live host's filter (gyro: see the "
+                    "test fail)")
     a = ap.parse_args()
 
     w = e2e.workdir("serial-corrupted")
@@ -67,10 +72,8 @@ def main():
     truth = os.path.join(w, "truth.csv")
     est = os.path.join(w, "est.csv")
     faults = os.path.join(w, "faults.jsonl")
-    r = e2e.subprocess.run([a.board, "--write-calibration", cal], capture_output=True,
-                           text=True, timeout=30)
-    e2e.check(r.returncode == 0 and os.path.exists(cal),
-              f"ahrs-board-sim --write-calibration failed: {r.stderr}")
+    rec = os.path.join(w, "rec.log")
+    e2e.write_biased_calibration(a.board, cal)
 
     board = e2e.Proc("board", [a.board, "--scenario", "cart", "--form", "checked", "--out",
                                "pty", "--rate", RATE_HZ, "--duration", a.duration, "--truth",
@@ -81,7 +84,8 @@ def main():
                                START_COUNTER, "--linger-s", 60, "--wait-go", "--kinds", a.kinds], w)
     host_pty = e2e.wait_pty(relay)
     host = e2e.Proc("host", [a.ahrs, "run", "--serial", host_pty, "--baud", "115200",
-                             "--calibration", cal, "--out", est, "--format", "csv"], w)
+                             "--calibration", cal, "--filter", a.filter, "--record", rec,
+                             "--out", est, "--format", "csv"], w)
 
     def host_has_pty():
         try:
@@ -184,9 +188,13 @@ def main():
     e2e.check(s["lost"] == len(hit), f"lost {s['lost']} != {len(hit)} damaged + dropped frames")
 
     # (c) The attitude, as e2e_serial_checked.
+    min_samples = int((a.duration - STILL_S - 6) * RATE_HZ * 0.9)
     st = e2e.check_attitude(truth, est, TOLERANCE_RMSE_DEG, TOLERANCE_MAX_DEG,
-                            min_samples=int((a.duration - STILL_S - 6) * RATE_HZ * 0.9))
+                            min_samples=min_samples)
     e2e.check(st["match"] == "counter", "checked-form output should carry the counter")
+    e2e.check_bias_estimate(est, a.duration, BIAS_TOLERANCE_DPS)
+    e2e.check_gyro_only_fails(a.ahrs, rec, cal, truth, TOLERANCE_RMSE_DEG, TOLERANCE_MAX_DEG,
+                              match="counter", min_samples=min_samples)
     e2e.log("PASS")
 
 
