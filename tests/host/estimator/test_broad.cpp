@@ -1,6 +1,7 @@
 // Real data: the ten BROAD trials (../shared/data/broad). Requires the data; skipped without it.
 //  - the default filter beats VQF's published total, heading and inclination figures (mean
 //    RMSE);
+//  - the paper's filter within 10 % of its measured per-trial and mean RMSE;
 //  - a replay of trial 01 against the committed change-indication file
 //    tests/host/estimator/data/broad01_mekf.csv (regenerate: AHRS_UPDATE_GOLDEN=1).
 #include <gtest/gtest.h>
@@ -37,6 +38,38 @@ TEST(Broad, GivenTenTrials_ThenDefaultFilterBeatsVqf) {
   EXPECT_LT(h / n, 2.89);
   // VQF's inclination is 0.76; this filter measures 0.758 (docs/estimator.md).
   EXPECT_LT(i / n, 0.76);
+}
+
+// The paper's filter (the reproduction, not the default) is bounded on its own figures, so that
+// a change that spoils it fails here and not only in the golden file of trial 01: each trial's
+// total RMSE and the mean RMSE, as measured (docs/estimator.md), plus 10 %.
+TEST(Broad, GivenTenTrials_ThenPaperFilterStaysWithinItsMeasuredAccuracy) {
+  const auto files = broad_files();
+  if (files.size() < 10) GTEST_SKIP() << "BROAD data not found in " << broad_dir();
+  constexpr double kMargin = 1.10;
+  // Total RMSE per trial, deg, in the order of broad_files() (01 04 06 10 15 21 24 26 28 32).
+  constexpr double kTrialTotalDeg[10] = {3.41,  2.30, 7.28, 4.51,  58.94,
+                                         25.49, 3.20, 4.65, 23.66, 63.14};
+  constexpr double kMeanDeg[3] = {19.66, 18.45, 5.88};  // total, heading, inclination
+  double t = 0, h = 0, i = 0;
+  for (std::size_t k = 0; k < files.size(); ++k) {
+    BroadTrial tr;
+    ASSERT_TRUE(read_broad(files[k], tr)) << files[k];
+    AnyFilter f = *AnyFilter::make("paper");
+    const BroadErrors e = run_broad(f, tr);
+    ASSERT_GT(e.rows, 1000u);
+    std::printf("  paper %-38s %6.2f %6.2f %6.2f\n", tr.name.c_str(), e.total_deg, e.heading_deg,
+                e.inclination_deg);
+    EXPECT_LT(e.total_deg, kMargin * kTrialTotalDeg[k]) << tr.name;
+    t += e.total_deg;
+    h += e.heading_deg;
+    i += e.inclination_deg;
+  }
+  const double n = static_cast<double>(files.size());
+  std::printf("  paper %-38s %6.2f %6.2f %6.2f\n", "mean", t / n, h / n, i / n);
+  EXPECT_LT(t / n, kMargin * kMeanDeg[0]);
+  EXPECT_LT(h / n, kMargin * kMeanDeg[1]);
+  EXPECT_LT(i / n, kMargin * kMeanDeg[2]);
 }
 
 TEST(Broad, GivenTrial01_ThenReplayMatchesCommittedChangeIndicationFile) {
