@@ -5,7 +5,8 @@
 //
 //   AHRS_UPDATE_REPLAY=1 build/<dir>/tests/host/eval/eval_broad_replay_test
 //
-// The test also checks BROAD's metric over the whole trial against the committed figure.
+// The test also checks BROAD's metric over the whole trial against the committed figure, and
+// against absolute bounds written in the test (which regenerating the files does not move).
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -161,6 +162,14 @@ TEST_P(BroadReplay, MatchesCommittedOutput) {
   EXPECT_NEAR(score.rmse.total, rmse[0], kRmseTolDeg) << kRegenerate;
   EXPECT_NEAR(score.rmse.heading, rmse[1], kRmseTolDeg) << kRegenerate;
   EXPECT_NEAR(score.rmse.inclination, rmse[2], kRmseTolDeg) << kRegenerate;
+  // Absolute bounds, written here and not read from the regenerated file: what each filter
+  // measured on this trial (mekf 1.517 / 1.399 / 0.587, paper 3.405 / 3.297 / 0.851 deg total /
+  // heading / inclination) plus 10 %. A regeneration that makes a filter worse fails here.
+  const double bound_deg[3] = {filter == "mekf" ? 1.67 : 3.75, filter == "mekf" ? 1.54 : 3.63,
+                               filter == "mekf" ? 0.65 : 0.94};
+  EXPECT_LT(score.rmse.total, bound_deg[0]) << filter;
+  EXPECT_LT(score.rmse.heading, bound_deg[1]) << filter;
+  EXPECT_LT(score.rmse.inclination, bound_deg[2]) << filter;
   // And the replay is a real one: the trial's valid rows were scored.
   EXPECT_GT(score.valid_rows, 10000u);
   EXPECT_EQ(score.missing_est, 0u);
