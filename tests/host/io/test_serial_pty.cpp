@@ -226,13 +226,14 @@ int pty_number(const std::string& slave_path) {
 // free number, so this is the next pty made, unless another program (a test running in parallel)
 // takes it first: then wait until that program frees it, holding the ptys we get with lower
 // numbers (so the kernel moves past them) and giving back the ones with higher numbers. The wait
-// is bounded by the longest a test of this suite holds a pty (an end-to-end run, about 2 min);
-// null after that, which fails the caller (never a skip: the check would silently not be made).
+// is bounded (90 s, within the test's CTest timeout of 120 s) by about the longest a test of
+// this suite holds a pty (an end-to-end run: 40 s of board and its start-up and drain); null
+// after that, which fails the caller (never a skip: the check would silently not be made).
 std::unique_ptr<PtyMaster> pty_numbered(const std::string& slave_path) {
   const int wanted = pty_number(slave_path);
   if (wanted < 0) return nullptr;
   std::vector<std::unique_ptr<PtyMaster>> lower;
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(180);
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(90);
   while (std::chrono::steady_clock::now() < end && lower.size() < 256) {
     auto m = std::make_unique<PtyMaster>();
     if (!m->open(false).ok()) return nullptr;
@@ -274,14 +275,14 @@ TEST(SerialPortPty, ReopenRefusesAReusedPtyNumberAndFollowsARemadeLink) {
   ASSERT_TRUE(direct.reopen().ok()) << direct.error_text();
 
   m1.reset();  // the board ends; a stale link stays behind (the board was killed)
-  // Another pty takes the number at once (the race with other programs making ptys is shortest).
-  auto m2 = pty_numbered(number);
-  ASSERT_NE(m2, nullptr) << "could not get " << number << " again within 3 min";
   std::array<std::byte, 64> buf{};
   for (SerialPort* p : {&direct, &linked}) {
     EXPECT_EQ(p->read(buf, 1000).status().code(), StatusCode::kUnavailable) << p->path();
     p->close();
   }
+  // The kernel frees the number only when the slave side is closed too: now another pty takes it.
+  auto m2 = pty_numbered(number);
+  ASSERT_NE(m2, nullptr) << "could not get " << number << " again within 90 s";
 
   // Through the bare number and through the stale link: refused, and the new pty is left alone.
   for (SerialPort* p : {&direct, &linked}) {
@@ -316,10 +317,11 @@ TEST(SerialSessionPty, AHostWhoseBoardEndedDoesNotTakeTheNextPtyWithThatNumber) 
     ASSERT_TRUE(got);
   }
   m1.reset();
-  // Another pty takes the number at once (the race with other programs making ptys is shortest).
-  auto m2 = pty_numbered(number);
-  ASSERT_NE(m2, nullptr) << "could not get " << number << " again within 3 min";
+  // The host closes its side when it sees the link down; only then does the kernel free the
+  // number for another pty.
   ASSERT_TRUE(live.step_until([&] { return !live.s->source().link().up; }));
+  auto m2 = pty_numbered(number);
+  ASSERT_NE(m2, nullptr) << "could not get " << number << " again within 90 s";
   // Another program's board writes to its new pty; the host keeps retrying (back-off up to 2 s)
   // but never opens it, so none of those frames reach it and the pty stays free for its owner.
   const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(1500);
