@@ -97,13 +97,7 @@ void MekfFilter::initialise(const ImuSample& s, bool use_mag, bool keep_bias) {
     const double b0 = cfg_.bias_estimation ? cfg_.gyro_bias_init_std_radps : 0.0;
     p_.diagonal().tail<3>().setConstant(std::max(b0 * b0, kVarFloor));
   }
-  dx_.setZero();
-  sum_c_dt_.setZero();
-  sum_w2_dt_.setZero();
-  sum_m_n_.setZero();
-  sum_u_n_.setZero();
-  window_s_ = 0.0;
-  n_f_ = n_m_ = 0;
+  reset_window();
   mag_mean_valid_ = false;
   gyro_lp_ = s.gyro_radps;
   acc_lp_ = s.accel_mps2;
@@ -255,8 +249,12 @@ void MekfFilter::measurement_update(double t) {
   // Sequential updates: each one's innovation is taken relative to the corrections before it
   // (y - H dx), and the sum is injected once per window.
   if (!dx_.isZero(0.0)) inject(dx_);
-  dx_.setZero();
+  reset_window();
+}
 
+// The correction and the sums of one update window start from zero.
+void MekfFilter::reset_window() {
+  dx_.setZero();
   sum_c_dt_.setZero();
   sum_w2_dt_.setZero();
   sum_m_n_.setZero();

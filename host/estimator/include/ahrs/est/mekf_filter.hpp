@@ -64,6 +64,7 @@ class MekfFilter {
   void update_rest();
   void soft_gate(double d2, double& r_scale);
   void inject(const Vec6& dx);
+  void reset_window();
   void publish();
   bool state_finite() const;
 
