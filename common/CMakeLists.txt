@@ -1,6 +1,7 @@
 # The shared core: freestanding C++20 (no heap, no exceptions, no OS headers), built for the board
 # and the host from the same sources.
 add_library(ahrs_common STATIC src/board_status.cpp src/calibration.cpp src/calibration_record.cpp
+            src/command.cpp
             src/can_layout.cpp src/gpadc.cpp src/status.cpp)
 target_include_directories(ahrs_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(ahrs_common PUBLIC cxx_std_20)

@@ -145,15 +145,7 @@ void App::kick_watchdog(std::uint64_t now_us) {
 }
 
 void App::service_receive() {
-  // The command channel (board-control issue) will parse these; for now they are counted.
-  if (hal_.uart_rx != nullptr) {
-    std::array<std::byte, 64> buf{};
-    for (int i = 0; i < 4; ++i) {  // bounded: at most 256 bytes per poll
-      const Result<std::size_t> n = hal_.uart_rx->read(buf, 0);
-      if (!n.ok() || *n == 0) break;
-      tx_.uart_rx_bytes += static_cast<std::uint32_t>(*n);
-    }
-  }
+  service_uart_commands();
   if (hal_.can != nullptr && config_.can_enabled) {
     const std::uint32_t command_id = ahrs::CanLayout{config_.can_base_id}.command_request_id();
     for (int i = 0; i < 4; ++i) {  // FIFO 0 holds 3; drain it every poll
@@ -174,7 +166,7 @@ void App::send_sample(const Queued& q) {
 }
 
 void App::send_uart_sample(const Queued& q) {
-  if (hal_.uart == nullptr || config_.uart_form == UartForm::kOff) return;
+  if (hal_.uart == nullptr || config_.uart_form == UartForm::kOff || !config_.uart_output) return;
   char buf[ahrs::kMaxFrameLength];
   const ahrs::FrameForm form =
       config_.uart_form == UartForm::kPaper ? ahrs::FrameForm::kPaper : ahrs::FrameForm::kChecked;
@@ -198,7 +190,7 @@ void App::send_uart_sample(const Queued& q) {
 
 bool App::can_sending() const {
   // Listen-only (clock fall-back): off the bus by design, nothing is sent and nothing dropped.
-  return hal_.can != nullptr && config_.can_enabled &&
+  return hal_.can != nullptr && config_.can_enabled && config_.can_output &&
          hal_.can->state() != hal::CanBusState::kListenOnly;
 }
 
@@ -266,7 +258,7 @@ void App::take_status() {
   if (uart_status_pending_) ++tx_.status_dropped;
   if (can_status_pending_) ++tx_.status_dropped;
   status_ = board_status();
-  uart_status_pending_ = hal_.uart != nullptr && config_.uart_status;
+  uart_status_pending_ = hal_.uart != nullptr && config_.uart_status && config_.uart_output;
   can_status_pending_ = can_sending();
 }
 
@@ -312,11 +304,21 @@ bool App::send_can_status() {
 }
 
 Status App::store_calibration(const ahrs::Calibration& calibration) {
+  if (Status s = calibration.validate(); !s.ok()) return s;
+  std::array<std::byte, ahrs::kRecordSize> buf{};
+  const Result<std::size_t> n = ahrs::serialize(calibration, buf);
+  if (!n.ok()) return n.status();
+  return store_record_bytes(std::span<const std::byte>(buf.data(), *n));
+}
+
+Status App::store_record_bytes(std::span<const std::byte> record) {
+  // Checked before the timer stops: a bad record erases nothing and costs no samples.
+  if (const Result<ahrs::Calibration> r = ahrs::deserialize(record); !r.ok()) return r.status();
   // The erase stalls the chip (every interrupt waits): stop the ticks rather than lose them
   // unseen, then skip the ones that did not happen.
   const bool sampling = started_;
   if (sampling) hal_.timer.stop();
-  const Status stored = cal_.store(hal_.flash, calibration);
+  const Status stored = cal_.store_bytes(hal_.flash, record);
   if (sampling) {
     skip_ticks();
     if (Status s = hal_.timer.start(config_.sample_rate_hz, *this); !s.ok()) return s;

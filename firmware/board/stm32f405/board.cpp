@@ -156,6 +156,11 @@ void Board::report_fault_record() {
   g_fault_record.magic = 0;
 }
 
+void Board::reboot() {
+  (void)uart_.drain(10'000'000);
+  system_reset();
+}
+
 fw::AppHal Board::app_hal() {
   return fw::AppHal{.spi = adc_bus_ != nullptr ? *adc_bus_ : spi_,
                     .clock = clock_,

@@ -64,6 +64,8 @@ class Board {
   /// Main-loop duties beside the app: reports a tick fall-back that happened while running, then
   /// sleeps until the next interrupt.
   void idle();
+  /// Drains the UART (the last reply) and resets the chip.
+  [[noreturn]] void reboot();
 
   /// Test images: `bus` takes SPI1's place as the ADC bus of the app (QEMU board variant).
   void use_adc_bus(hal::SpiBus& bus) { adc_bus_ = &bus; }

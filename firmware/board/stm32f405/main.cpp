@@ -43,6 +43,7 @@ int main() {
   board.report_start(app, app.start());
   for (;;) {
     (void)app.poll();
+    if (app.reboot_requested()) board.reboot();  // the REBOOT command, its reply sent first
     ahrs::board::run_test_hooks(board, app);
     board.idle();
   }

@@ -1,6 +1,7 @@
 # Protocol tests: $GPADC text, board status sentence, CAN layout, DBC cross-check.
 ahrs_add_gtest(test_gpadc SOURCES test_gpadc.cpp LIBS ahrs_common)
 ahrs_add_gtest(test_can_layout SOURCES test_can_layout.cpp LIBS ahrs_common)
+ahrs_add_gtest(test_command SOURCES test_command.cpp LIBS ahrs_common)
 
 # The DBC file checked by an independent reader: our encoder's frames (candump log lines, printed
 # by can_dbc_vectors with the values it encoded) decoded by Debian's python3-canmatrix.

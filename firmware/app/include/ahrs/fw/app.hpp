@@ -33,6 +33,7 @@
 #include <cstdint>
 
 #include "ahrs/board_status.hpp"
+#include "ahrs/command.hpp"
 #include "ahrs/fw/ads8344.hpp"
 #include "ahrs/fw/calibration_store.hpp"
 #include "ahrs/hal/byte_stream.hpp"
@@ -68,6 +69,22 @@ struct AppConfig {
   std::uint32_t watchdog_timeout_ms = 500;
   std::uint32_t watchdog_kick_ms = 100;  ///< kick cadence (only while ticks keep coming)
   std::uint16_t watchdog_resets = 0;     ///< resets by the watchdog so far (board keeps it)
+  bool uart_output = true;     ///< sample frames and status on the UART (command UART,ON|OFF)
+  bool can_output = true;      ///< sample frames and status on CAN when can_enabled (CAN,ON|OFF)
+  std::uint32_t build_id = 0;  ///< reported by INFO (the board's build, e.g. a git hash)
+  std::array<std::uint32_t, 3> uid{};  ///< the board's unique id (the STM32's 96-bit UID)
+};
+
+/// Counters of the command channel (both links together).
+struct CommandCounters {
+  std::uint32_t accepted = 0;         ///< commands run and answered OK
+  std::uint32_t malformed = 0;        ///< "syntax": bad sentence, checksum, verb or arguments
+  std::uint32_t oversized = 0;        ///< "length"
+  std::uint32_t out_of_order = 0;     ///< "order": seq behind, WDATA offset not the next
+  std::uint32_t replayed = 0;         ///< "replay"
+  std::uint32_t refused = 0;          ///< range, state, crc, record, flash, norecord, busy
+  std::uint32_t replies_dropped = 0;  ///< a reply that found no room on its link
+  friend constexpr bool operator==(const CommandCounters&, const CommandCounters&) = default;
 };
 
 /// The HAL objects the app runs on. uart, uart_rx and can may be null (not present).
@@ -104,6 +121,7 @@ struct AppCounters {
   std::uint32_t status_dropped = 0;       ///< status messages given up, per link: replaced by the
                                           ///< next one before their link had room, or refused
   std::uint32_t watchdog_kicks = 0;
+  CommandCounters commands{};
 };
 
 class App final : public hal::TickHandler, private AdcReadHandler {
@@ -146,6 +164,13 @@ class App final : public hal::TickHandler, private AdcReadHandler {
 
   [[nodiscard]] const AppConfig& config() const { return config_; }
 
+  /// Runs one command line (without CR LF) as if it had arrived on the UART and returns the
+  /// reply sentence (valid until the next command). poll() calls it for every received line.
+  std::string_view handle_command_line(std::string_view line);
+
+  /// A REBOOT command was answered: the board should reset once its reply has gone out.
+  [[nodiscard]] bool reboot_requested() const { return reboot_requested_; }
+
  private:
   struct Queued {
     RawSample sample;
@@ -166,6 +191,16 @@ class App final : public hal::TickHandler, private AdcReadHandler {
   void service_receive();
   void kick_watchdog(std::uint64_t now_us);
   void skip_ticks();
+  void service_uart_commands();
+  std::string_view run_command(const ParsedCommand& p);
+  CommandError run_verb(const Command& c, ReplyWriter& w);
+  CommandError set_rate(std::uint32_t rate_hz);
+  CommandError write_data(const Command& c);
+  CommandError write_end(ReplyWriter& w);
+  CommandError read_record(const Command& c, ReplyWriter& w);
+  void count_error(CommandError e);
+  bool send_reply(std::string_view reply);
+  Status store_record_bytes(std::span<const std::byte> record);
 
   AppHal hal_;
   AppConfig config_;
@@ -200,6 +235,21 @@ class App final : public hal::TickHandler, private AdcReadHandler {
   std::uint64_t last_kick_us_ = 0;
   std::uint32_t ticks_at_last_kick_ = 0;
   bool started_ = false;
+
+  // Command channel (poll() only).
+  LineAssembler uart_line_;
+  std::array<std::byte, 64> rx_buf_{};  ///< bytes read from the UART, not yet assembled
+  std::size_t rx_pos_ = 0;
+  std::size_t rx_len_ = 0;
+  SequenceWindow sequence_;
+  std::array<std::byte, kRecordSize> write_buf_{};
+  std::uint32_t write_next_ = 0;  ///< next WDATA offset
+  std::uint32_t write_crc_ = 0;   ///< WBEGIN's CRC of the whole record
+  bool write_open_ = false;
+  ReplyWriter reply_{0, false, ""};
+  std::array<char, kMaxSentenceLength> pending_reply_{};  ///< a reply waiting for UART room
+  std::size_t pending_reply_len_ = 0;
+  bool reboot_requested_ = false;
 };
 
 }  // namespace ahrs::fw
