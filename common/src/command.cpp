@@ -9,13 +9,21 @@ namespace {
 constexpr std::array<const char*, kCommandVerbCount> kVerbNames{
     "INFO", "STATUS", "RATE", "FORM", "UART", "CAN", "WBEGIN", "WDATA", "WEND", "READ", "REBOOT"};
 
+/// s[pos, pos + n) clamped to s: string_view::substr() may throw, which the board cannot link.
+constexpr std::string_view sub(std::string_view s, std::size_t pos,
+                               std::size_t n = std::string_view::npos) {
+  if (pos > s.size()) pos = s.size();
+  if (n > s.size() - pos) n = s.size() - pos;
+  return {s.data() + pos, n};
+}
+
 /// Splits `s` at commas into `out`; returns the count, or out.size() + 1 when there are more.
 std::size_t split_fields(std::string_view s, std::span<std::string_view> out) {
   std::size_t n = 0;
   while (true) {
     const std::size_t comma = s.find(',');
     if (n == out.size()) return out.size() + 1;
-    out[n++] = s.substr(0, comma);
+    out[n++] = sub(s, 0, comma);
     if (comma == std::string_view::npos) return n;
     s.remove_prefix(comma + 1);
   }
@@ -29,12 +37,12 @@ bool sentence_body(std::string_view line, std::string_view id, std::string_view&
   const int hi = hex_value(line[star + 1]);
   const int lo = hex_value(line[star + 2]);
   if (hi < 0 || lo < 0) return false;
-  const std::string_view inner = line.substr(1, star - 1);
+  const std::string_view inner = sub(line, 1, star - 1);
   if (nmea_checksum(inner) != static_cast<std::uint8_t>(hi * 16 + lo)) return false;
-  if (inner.substr(0, id.size()) != id || inner.size() <= id.size() || inner[id.size()] != ',') {
+  if (sub(inner, 0, id.size()) != id || inner.size() <= id.size() || inner[id.size()] != ',') {
     return false;
   }
-  body = inner.substr(id.size() + 1);
+  body = sub(inner, id.size() + 1);
   return body.find('*') == std::string_view::npos && body.find('$') == std::string_view::npos;
 }
 
@@ -316,12 +324,18 @@ CommandError SequenceWindow::check(std::uint16_t seq, CommandVerb verb) {
   return CommandError::kNone;
 }
 
-ReplyWriter::ReplyWriter(std::uint16_t seq, bool has_seq, std::string_view verb)
-    : seq_(seq), has_seq_(has_seq), verb_(verb) {}
+ReplyWriter::ReplyWriter(std::uint16_t seq, bool has_seq, std::string_view verb) {
+  // "$GPRSP,<seq>,<verb>" then ",OK" and the fields; an error reply goes back to head_len_.
+  std::array<char, 10> num{};
+  overflow_ = !append(buf_, len_, "$GPRSP,") ||
+              !append(buf_, len_, has_seq ? decimal(seq, num) : std::string_view("-")) ||
+              !append(buf_, len_, ",") || !append(buf_, len_, verb);
+  head_len_ = len_;
+  overflow_ = overflow_ || !append(buf_, len_, ",OK");
+}
 
 void ReplyWriter::field(std::string_view text) {
-  overflow_ =
-      overflow_ || !append(fields_, fields_len_, ",") || !append(fields_, fields_len_, text);
+  overflow_ = overflow_ || !append(buf_, len_, ",") || !append(buf_, len_, text);
 }
 
 void ReplyWriter::field_u32(std::uint32_t v) {
@@ -335,31 +349,27 @@ void ReplyWriter::field_hex32(std::uint32_t v) {
 }
 
 void ReplyWriter::field_bytes(std::span<const std::byte> bytes) {
-  overflow_ = overflow_ || !append(fields_, fields_len_, ",");
+  overflow_ = overflow_ || !append(buf_, len_, ",");
   for (std::byte b : bytes) {
     const auto u = static_cast<unsigned>(b);
     const char hx[2] = {hex_digit(u >> 4U), hex_digit(u)};
-    overflow_ = overflow_ || !append(fields_, fields_len_, std::string_view(hx, 2));
+    overflow_ = overflow_ || !append(buf_, len_, std::string_view(hx, 2));
   }
 }
 
-std::string_view ReplyWriter::finish_ok() { return finish(true, CommandError::kNone); }
-std::string_view ReplyWriter::finish_error(CommandError e) { return finish(false, e); }
+std::string_view ReplyWriter::finish_ok() {
+  // Room for "*HH\r\n" must remain: the sentence with them is at most kMaxSentenceLength.
+  if (overflow_ || !close_sentence(buf_, len_)) return {};
+  return {buf_.data(), len_};
+}
 
-std::string_view ReplyWriter::finish(bool ok, CommandError e) {
-  std::size_t pos = 0;
-  std::array<char, 10> num{};
-  bool fits = append(buf_, pos, "$GPRSP,") &&
-              append(buf_, pos, has_seq_ ? decimal(seq_, num) : std::string_view("-")) &&
-              append(buf_, pos, ",") && append(buf_, pos, verb_);
-  if (ok) {
-    fits = fits && !overflow_ && append(buf_, pos, ",OK") &&
-           append(buf_, pos, std::string_view(fields_.data(), fields_len_));
-  } else {
-    fits = fits && append(buf_, pos, ",ERR,") && append(buf_, pos, to_string(e));
+std::string_view ReplyWriter::finish_error(CommandError e) {
+  len_ = head_len_;
+  if (!append(buf_, len_, ",ERR,") || !append(buf_, len_, to_string(e)) ||
+      !close_sentence(buf_, len_)) {
+    return {};
   }
-  if (!fits || !close_sentence(buf_, pos)) return {};
-  return {buf_.data(), pos};
+  return {buf_.data(), len_};
 }
 
 ReplyView parse_reply(std::string_view line) {

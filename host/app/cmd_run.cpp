@@ -3,7 +3,13 @@
 
 #include <chrono>
 #include <cstdio>
+#include <string>
+#include <vector>
 
+#include "ahrs/cal/record_file.hpp"
+#include "ahrs/calibration_record.hpp"
+#include "ahrs/io/board_client.hpp"
+#include "ahrs/io/source.hpp"
 #include "commands.hpp"
 #include "run_options.hpp"
 
@@ -32,6 +38,53 @@ class LiveLine {
   std::chrono::steady_clock::time_point last_{};
 };
 
+/// Bytes of frames that arrived while the board answered a command, with their arrival times.
+struct HeldBytes {
+  std::int64_t t_us;
+  std::vector<char> bytes;
+};
+
+/// No --calibration: the board's own record, read over the command channel. The frames that
+/// arrive meanwhile are kept in `held` for the session.
+void calibration_from_board(const Failure& fail, const io::RunOptions& o, io::SessionConfig& cfg,
+                            std::vector<HeldBytes>& held) {
+  if (o.serial.empty()) {
+    fail(1,
+         "no calibration: give --calibration FILE (the board's own record can be read over "
+         "--serial only so far; CAN commands are not implemented yet)");
+  }
+  const std::string choices =
+      "give --calibration FILE (or calibration.file in --config), or store a calibration on the "
+      "board: ahrs board write-calibration --serial " +
+      o.serial + " --calibration FILE";
+  auto client = io::BoardClient::open_serial(o.serial, o.session.baud);
+  if (!client) {
+    fail(1, "no calibration: the board's record cannot be read: " + client.error().message + "; " +
+                choices);
+  }
+  (*client)->set_other_bytes([&held](std::span<const std::byte> b) {
+    const auto* p = reinterpret_cast<const char*>(b.data());
+    held.push_back({io::realtime_now_us(), std::vector<char>(p, p + b.size())});
+  });
+  auto record = (*client)->read_calibration();
+  if (!record) {
+    if (record.error().code == StatusCode::kNotFound) {
+      fail(1,
+           "no calibration: the board on " + o.serial + " has no calibration record; " + choices);
+    }
+    fail(1, "no calibration: " + record.error().message + "; " + choices);
+  }
+  auto file = cal::file_from_record(*record);
+  if (!file) fail(1, file.error());
+  auto host = cal::HostCalibration::from_file(*file, "the board's record");
+  if (!host) fail(1, host.error());
+  cfg.pipeline.calibration = *host;
+  char crc[16];
+  std::snprintf(crc, sizeof crc, "%08X", ahrs::make_record(*record).crc32);
+  cfg.calibration_source = "the board's record on " + o.serial + " (CRC-32 0x" + crc + ")";
+  cfg.flush_input = false;  // the frames after the last held byte are waiting on the port
+}
+
 }  // namespace
 
 void add_run_command(CLI::App& app) {
@@ -48,6 +101,7 @@ void add_run_command(CLI::App& app) {
       "  ahrs run --serial /dev/ttyUSB0 --baud 460800 --calibration board.toml\n"
       "  ahrs run --can can0 --calibration board.toml --format jsonl --udp 5005\n"
       "  ahrs run --config /etc/ahrs/ahrs.toml\n"
+      "  ahrs run --serial /dev/ttyUSB0   (no --calibration: the board's own record)\n"
       "Flags override the --config file. The output schema is in docs/host.md.");
   cmd->callback([state] {
     constexpr Failure fail{"run"};
@@ -58,12 +112,16 @@ void add_run_command(CLI::App& app) {
                            !fl.given("--format") && fl.config.empty() &&
                            ::isatty(STDOUT_FILENO) == 1;
     if (live_line) o.session.out_path.clear();
-    auto live = io::live_session_config(o, /*calibration_optional=*/false);
+    const bool board_calibration = o.calibration_file.empty();
+    auto live = io::live_session_config(o, /*calibration_optional=*/board_calibration);
     if (!live) fail(o.serial.empty() && o.can.empty() ? 2 : 1, live.error());  // 2: no input
     io::SessionConfig cfg = std::move(*live);
+    std::vector<HeldBytes> held;
+    if (board_calibration) calibration_from_board(fail, o, cfg, held);
     cfg.duration_s = fl.duration_s;
     cfg.line_buffered = true;
     auto session = open_session(fail, cfg);
+    for (const HeldBytes& h : held) session->inject_bytes(h.t_us, h.bytes);
     std::fprintf(stderr, "ahrs run: reading %s\n", session->source().describe().c_str());
     auto line = std::make_shared<LiveLine>();
     if (live_line) session->set_callback([line](const io::AttitudeRecord& r) { line->show(r); });

@@ -62,5 +62,6 @@ void add_estimate_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_plot_command(CLI::App& app);
 void add_calibrate_command(CLI::App&);
+void add_board_command(CLI::App& app);
 
 }  // namespace ahrs::app

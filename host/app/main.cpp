@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   ahrs::app::add_eval_command(app);
   ahrs::app::add_plot_command(app);
   ahrs::app::add_calibrate_command(app);
+  ahrs::app::add_board_command(app);
 
   try {
     app.parse(argc, argv);

@@ -1,7 +1,7 @@
 # Frame sources and sinks: serial, SocketCAN, raw and candump logs, outputs; the
 # pipeline (decode -> calibrate -> estimate), the session (the C++ API) and the TOML config file.
 find_package(ZLIB REQUIRED)
-add_library(ahrs_io STATIC src/candump_log.cpp src/config.cpp src/live_sources.cpp
+add_library(ahrs_io STATIC src/board_client.cpp src/candump_log.cpp src/config.cpp src/live_sources.cpp
             src/log_source.cpp src/options.cpp src/output.cpp src/pipeline.cpp
             src/raw_log.cpp src/record_builder.cpp src/sample_clock.cpp src/session.cpp
             src/startup_null.cpp)

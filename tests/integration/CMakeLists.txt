@@ -69,6 +69,13 @@ foreach(_form checked paper)
             --form ${_form} --duration 40
     LABELS integration TIMEOUT 180)
 endforeach()
+# The command channel on a pty: an empty flash file, write-calibration and read-back, the board
+# restarted on its flash file, `ahrs run` on the board's own record (attitude as
+# e2e_serial_checked), `ahrs board set --rate 200` adopted by the host; a refusal, a silent device
+# and a read-back that differs each exit 1.
+ahrs_add_script_test(e2e_board_control
+  COMMAND ${AHRS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_board_control.py ${_e2e_bins}
+  LABELS integration TIMEOUT 180)
 # Fast rotation with rest breaks and a gyro scale error (a held-out failure class of the default
 # filter, issue 9) from the simulated board's firmware through `ahrs replay`: heading back within
 # 1 deg 15 s into each rest, and `gyro` alone must fail it. The script's other two scenarios,

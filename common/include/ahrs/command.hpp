@@ -133,17 +133,13 @@ class ReplyWriter {
   void field_bytes(std::span<const std::byte> bytes);  ///< 2 hex digits a byte
   /// The sentence with "OK" and the fields, checksum and CR LF ("" when it overflowed).
   std::string_view finish_ok();
-  /// "ERR,<reason>" (fields ignored).
+  /// "ERR,<reason>" (fields ignored). Each finish at most once.
   std::string_view finish_error(CommandError e);
 
  private:
-  std::string_view finish(bool ok, CommandError e);
   std::array<char, kMaxSentenceLength> buf_{};
-  std::array<char, kMaxSentenceLength> fields_{};
-  std::size_t fields_len_ = 0;
-  std::uint16_t seq_;
-  bool has_seq_;
-  std::string_view verb_;
+  std::size_t len_ = 0;
+  std::size_t head_len_ = 0;  ///< after "$GPRSP,<seq>,<verb>"
   bool overflow_ = false;
 };
 

@@ -8,7 +8,7 @@
 //   for (;;) { app.poll(); board.idle(); }
 //
 // Boot messages are NMEA text sentences (text_sentence.hpp), e.g.
-//   $GPTXT,01,01,02,ahrs-fw 0.2 stm32f405 reset=pin*hh
+//   $GPTXT,01,01,02,ahrs-fw 0.3 stm32f405 reset=pin*hh
 //   $GPTXT,01,01,02,clock=hse-pll fallback=0 sysclk=168000000 fault=none*hh
 //   $GPTXT,01,01,02,tick=tim2 rate=100*hh
 //   $GPTXT,01,01,02,spi_hz=1312500 spi=dma can=1mbit uart=115200 tx=dma*hh

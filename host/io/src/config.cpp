@@ -148,6 +148,7 @@ Expected<SessionConfig> make_session_config(const RunOptions& o, InputKind kind,
   auto cal = cal::HostCalibration::load(o.calibration_file);
   if (!cal) return cal.error();
   out.pipeline.calibration = *cal;
+  out.calibration_source = o.calibration_file;
   return out;
 }
 

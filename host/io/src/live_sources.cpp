@@ -88,10 +88,11 @@ class ReconnectingSource : public FrameSource {
 
 class SerialSource final : public ReconnectingSource {
  public:
-  SerialSource(std::string path, std::uint32_t baud) : path_(std::move(path)), baud_(baud) {}
+  SerialSource(std::string path, std::uint32_t baud, bool flush_input)
+      : path_(std::move(path)), baud_(baud), flush_input_(flush_input) {}
 
   host::Expected<void> start(bool wait) {
-    const Status s = port_.open(path_, {.baud = baud_});
+    const Status s = port_.open(path_, {.baud = baud_, .flush_input = flush_input_});
     if (s.ok()) return {};
     if (!wait || s.code() == StatusCode::kInvalidArgument) {
       return host::Error{s.code(), port_.error_text()};
@@ -135,6 +136,7 @@ class SerialSource final : public ReconnectingSource {
  private:
   std::string path_;
   std::uint32_t baud_;
+  bool flush_input_ = true;
   hal::posix::SerialPort port_;
   std::array<std::byte, 4096> buf_{};
 };
@@ -246,12 +248,13 @@ std::string_view to_string(SourceKind k) {
 host::Error end_of_input() { return host::Error{StatusCode::kOutOfRange, "end of input"}; }
 
 host::Expected<std::unique_ptr<FrameSource>> open_serial_source(const std::string& path,
-                                                                std::uint32_t baud, bool wait) {
+                                                                std::uint32_t baud, bool wait,
+                                                                bool flush_input) {
   if (!hal::posix::is_supported_baud(baud)) {
     return host::Error{"unsupported baud rate " + std::to_string(baud) +
                        " (use 115200, 230400, 460800 or 921600)"};
   }
-  auto s = std::make_unique<SerialSource>(path, baud);
+  auto s = std::make_unique<SerialSource>(path, baud, flush_input);
   if (auto started = s->start(wait); !started) return started.error();
   return std::unique_ptr<FrameSource>(std::move(s));
 }

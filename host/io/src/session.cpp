@@ -25,7 +25,8 @@ void add_cause(std::string& out, const char* name, std::uint64_t n) {
 host::Expected<std::unique_ptr<FrameSource>> Session::open_source(const SessionConfig& config) {
   switch (config.input) {
     case InputKind::kSerial:
-      return open_serial_source(config.device, config.baud, config.wait_for_device);
+      return open_serial_source(config.device, config.baud, config.wait_for_device,
+                                config.flush_input);
     case InputKind::kCan:
       return open_can_source(config.device, config.pipeline.can_layout.base_id,
                              config.wait_for_device);
@@ -42,6 +43,7 @@ host::Expected<std::unique_ptr<Session>> Session::open(const SessionConfig& conf
   if (!source) return source.error();
   std::unique_ptr<Session> s(new Session(config, std::move(*pipeline), std::move(*source)));
   if (auto opened = s->open_outputs(); !opened) return opened.error();
+  if (!config.calibration_source.empty()) s->log("calibration: " + config.calibration_source);
   return s;
 }
 
@@ -232,6 +234,7 @@ std::string Session::status_line() const {
   const std::uint64_t rejected = d.rejected_total() + c.sets_incomplete + c.sets_conflicting +
                                  c.bad_dlc + p.duplicates + p.late + p.counter_rejected;
   std::string s = head;
+  if (!cfg_.calibration_source.empty()) s += " | cal " + cfg_.calibration_source;
   s += " | rejected " + std::to_string(rejected);
   if (!causes.empty()) s += " (" + causes + ")";
   s += " | garbage bytes " + std::to_string(d.garbage_bytes);

@@ -105,7 +105,7 @@ TEST(AppCommands, InfoNamesFirmwareBuildUidAndRecordState) {
   cfg.uid = {0x00112233, 0x44556677, 0x8899AABB};
   CommandBoard cb(cfg);
   EXPECT_EQ(cb.one(sentence("GPCMD,1,INFO")),
-            "$GPRSP,1,INFO,OK,0.2,1234ABCD,00112233445566778899AABB,0*4D");
+            "$GPRSP,1,INFO,OK,0.3,1234ABCD,00112233445566778899AABB,0*4C");
 }
 
 TEST(AppCommands, RateFormAndOutputsChangeWhatTheBoardSends) {

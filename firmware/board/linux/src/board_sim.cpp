@@ -45,6 +45,27 @@ void remove_link(const std::string& link, const std::string& target) {
   if (target == buf) ::unlink(link.c_str());
 }
 
+/// Commands from a file descriptor (stdin when the output is stdout or a file): never waits.
+class FdReader final : public hal::ByteReader {
+ public:
+  explicit FdReader(int fd) : fd_(fd) {}
+
+ private:
+  Result<std::size_t> DoRead(std::span<std::byte> out, std::uint32_t /*timeout_ms*/) override {
+    if (eof_) return StatusCode::kOutOfRange;
+    pollfd p{fd_, POLLIN, 0};
+    if (::poll(&p, 1, 0) <= 0) return StatusCode::kDeadlineExceeded;
+    const ssize_t n = ::read(fd_, out.data(), out.size());
+    if (n <= 0) {
+      eof_ = true;  // a closed stdin sends no more commands; the board runs on
+      return StatusCode::kOutOfRange;
+    }
+    return static_cast<std::size_t>(n);
+  }
+  int fd_;
+  bool eof_ = false;
+};
+
 bool is_char_device(const std::string& path) {
   struct stat st {};
   return ::stat(path.c_str(), &st) == 0 && S_ISCHR(st.st_mode);
@@ -106,6 +127,7 @@ host::Expected<void> BoardSim::open_pty() {
   }
   std::fflush(stderr);
   pty_ = pty.get();
+  rx_ = pty.get();
   sink_ = std::move(pty);
   return {};
 }
@@ -117,6 +139,8 @@ host::Expected<void> BoardSim::open_uart() {
   } else if (opt_.out == "stdout" || opt_.out == "-") {
     // --fast: the reader sets the pace (blocking); real time: never wait for the reader.
     sink_ = std::make_unique<hal::posix::FdWriter>(1, opt_.fast);
+    stdin_ = std::make_unique<FdReader>(0);
+    rx_ = stdin_.get();
   } else if (is_char_device(opt_.out)) {
     auto port = std::make_unique<hal::posix::SerialPort>();
     hal::posix::SerialOptions so;
@@ -125,6 +149,7 @@ host::Expected<void> BoardSim::open_uart() {
     if (Status s = port->open(opt_.out, so); !s.ok()) {
       return host::Error{s.code(), port->error_text()};
     }
+    rx_ = port.get();
     sink_ = std::move(port);
   } else {
     auto file = std::make_unique<hal::posix::FdWriter>();
@@ -187,15 +212,24 @@ host::Expected<void> BoardSim::setup() {
       !s) {
     return s;
   }
+  clock_.set_us(0);
+  return start_app();
+}
+
+host::Expected<void> BoardSim::start_app() {
   fw::AppConfig cfg;
   cfg.sample_rate_hz = opt_.rate_hz;
   cfg.uart_form = line_ ? opt_.form : fw::UartForm::kOff;
   cfg.uart_status = opt_.status_on_uart;
   cfg.can_enabled = can_ != nullptr;
   cfg.can_base_id = opt_.can_base_id;
-  app_ = std::make_unique<fw::App>(
-      fw::AppHal{spi_, clock_, timer_, watchdog_, flash_, line_.get(), can_.get()}, cfg);
-  clock_.set_us(0);
+  cfg.build_id = kSimBuildId;
+  cfg.uid = {0x53494D00U, static_cast<std::uint32_t>(opt_.sensors.seed >> 32U),
+             static_cast<std::uint32_t>(opt_.sensors.seed)};  // "SIM", the sensor seed
+  app_.reset();
+  app_ = std::make_unique<fw::App>(fw::AppHal{spi_, clock_, timer_, watchdog_, flash_, line_.get(),
+                                              can_.get(), line_ ? rx_ : nullptr},
+                                   cfg);
   if (Status s = app_->start(); !s.ok()) {
     return host::Error{s.code(), std::string("firmware start failed: ") + s.str()};
   }
@@ -249,10 +283,11 @@ void BoardSim::write_truth(std::uint64_t counter, const sim::Truth& t) {
 SimReport BoardSim::run(const volatile std::sig_atomic_t& stop) {
   SimReport rep;
   const double duration = opt_.duration_s.value_or(scenario_.duration_s());
-  const std::uint64_t total =
-      duration > 0 ? static_cast<std::uint64_t>(std::floor(duration * opt_.rate_hz + 1e-9)) : 0;
   const std::uint64_t wall0 = wall_.now_us();
-  std::uint64_t k = 0;
+  std::uint64_t k = 0;       // ticks fired
+  std::uint64_t seg_k = 0;   // the first tick at the current rate (RATE may change it)
+  std::uint64_t seg_us = 0;  // and its time
+  std::uint32_t rate = opt_.rate_hz;
   rep.stop_reason = "duration reached";
   std::array<sim::Ads8344Emulator*, 2> chips{&adc0_, &adc1_};
   while (true) {
@@ -260,9 +295,9 @@ SimReport BoardSim::run(const volatile std::sig_atomic_t& stop) {
       rep.stop_reason = "signal";
       break;
     }
-    if (total != 0 && k >= total) break;
-    // Tick k (the frame counter) samples at t = k / rate.
-    const std::uint64_t t_us = (k * 1'000'000ULL) / opt_.rate_hz;
+    // Tick k samples at seg_us + (k - seg_k) / rate; the run ends with the last whole period.
+    const std::uint64_t t_us = seg_us + ((k - seg_k) * 1'000'000ULL) / rate;
+    if (duration > 0 && static_cast<double>(t_us) + 1e6 / rate > duration * 1e6 + 1e-3) break;
     if (!opt_.fast && !wall_.sleep_until_us(wall0 + t_us)) continue;  // EINTR: re-check stop
     ++k;
     const double t_s = static_cast<double>(t_us) * 1e-6;
@@ -274,6 +309,7 @@ SimReport BoardSim::run(const volatile std::sig_atomic_t& stop) {
     }
     apply_fault(t_s);
     clock_.set_us(t_us);
+    const std::uint32_t counter = app_->counters().ticks;
     timer_.fire();  // the sample-timer interrupt
     if (line_ && !line_->service().ok()) {
       rep.stop_reason = "output closed by the reader";
@@ -281,7 +317,21 @@ SimReport BoardSim::run(const volatile std::sig_atomic_t& stop) {
     }
     app_->poll();  // the main loop's turn
     (void)watchdog_.check();
-    write_truth(k - 1, truth);
+    write_truth(counter, truth);
+    if (app_->reboot_requested()) {
+      // The REBOOT command: the reply is on the line; the app starts again from its flash.
+      if (line_) (void)line_->flush();
+      ++rep.reboots;
+      if (auto s = start_app(); !s) {
+        rep.stop_reason = "reboot failed: " + s.message();
+        break;
+      }
+    }
+    if (const std::uint32_t r = timer_.rate_hz(); r != rate && r != 0) {
+      seg_k = k;
+      seg_us = t_us + 1'000'000ULL / r;
+      rate = r;
+    }
     if (pty_peer_gone()) {
       rep.stop_reason = "pty peer closed";
       break;
@@ -295,7 +345,7 @@ SimReport BoardSim::run(const volatile std::sig_atomic_t& stop) {
   rep.app = app_->counters();
   rep.calibration = app_->calibration_state();
   rep.ticks = k;
-  rep.sim_time_s = static_cast<double>(k) / opt_.rate_hz;
+  rep.sim_time_s = static_cast<double>(seg_us) * 1e-6 + static_cast<double>(k - seg_k) / rate;
   rep.wall_time_s = static_cast<double>(wall_.now_us() - wall0) * 1e-6;
   if (line_) {
     rep.uart_bytes_accepted = line_->bytes_accepted();

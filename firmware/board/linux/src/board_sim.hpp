@@ -39,8 +39,12 @@ struct SimReport {
   std::uint64_t uart_bytes_lost = 0;  ///< sent on the line, not taken by the sink
   std::uint32_t watchdog_expiries = 0;
   std::uint64_t spi_bytes = 0;
+  std::uint32_t reboots = 0;  ///< REBOOT commands carried out
   std::string stop_reason;
 };
+
+/// The build id the simulated board reports in INFO.
+inline constexpr std::uint32_t kSimBuildId = 0x51D0B0A2;
 
 class BoardSim {
  public:
@@ -64,6 +68,7 @@ class BoardSim {
   host::Expected<void> open_can();
   host::Expected<void> open_flash();
   host::Expected<void> open_truth();
+  host::Expected<void> start_app();
   void apply_fault(double t_s);
   bool pty_peer_gone();
   void write_truth(std::uint64_t counter, const sim::Truth& t);
@@ -81,6 +86,8 @@ class BoardSim {
   sim::Ads8344Emulator adc1_;
 
   std::unique_ptr<hal::ByteWriter> sink_;
+  std::unique_ptr<hal::ByteReader> stdin_;
+  hal::ByteReader* rx_ = nullptr;         ///< where commands come from (the pty, the tty, stdin)
   hal::posix::PtyMaster* pty_ = nullptr;  // == sink_ when the output is a pty
   std::unique_ptr<sim::UartLine> line_;
   std::unique_ptr<hal::posix::SocketCan> can_;

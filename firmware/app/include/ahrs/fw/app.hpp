@@ -49,7 +49,7 @@ namespace ahrs::fw {
 
 /// Firmware version reported in the status message (major.minor).
 inline constexpr std::uint8_t kFirmwareVersionMajor = 0;
-inline constexpr std::uint8_t kFirmwareVersionMinor = 2;  ///< 0.2: the 17-field status
+inline constexpr std::uint8_t kFirmwareVersionMinor = 3;  ///< 0.3: the command channel
 
 /// Form of the UART sample frames.
 enum class UartForm : std::uint8_t {

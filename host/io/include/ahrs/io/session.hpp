@@ -50,6 +50,12 @@ struct SessionConfig {
   std::string record_path;         ///< "" none: raw log (serial) or candump log (CAN)
   double status_interval_s = 5.0;  ///< status line period on stderr (<= 0: never)
   double duration_s = 0.0;         ///< run() stops after this long (<= 0: until the end / stopped)
+  /// Where the calibration came from ("cal.toml", "the board's record on /dev/ttyUSB0"): in the
+  /// status line and logged at the start. "" = not said.
+  std::string calibration_source;
+  /// Serial: discard what the port received before the session opened it (false after a
+  /// command on the same port, whose trailing frames are then decoded too).
+  bool flush_input = true;
 };
 
 /// Snapshot counters for the status line and the API.
@@ -77,6 +83,10 @@ class Session final : private ChunkHandler {
   /// line every status_interval_s and, when `progress`, a progress bar for logs. Ok at a normal
   /// end; else the fatal input error.
   host::Expected<void> run(const volatile std::sig_atomic_t* stop, bool progress);
+
+  /// Bytes that arrived on the same link before the session opened it (`ahrs run`'s start-up
+  /// command to the board): decoded, counted and recorded as if the source had read them.
+  void inject_bytes(std::int64_t t_us, std::span<const char> bytes) { on_bytes(t_us, bytes); }
 
   /// Flushes and closes outputs and the recording; counts incomplete CAN sets.
   void finish();

@@ -83,9 +83,11 @@ class FrameSource {
 host::Error end_of_input();
 
 /// Opens a serial port. A missing device at start is an error unless `wait` (then the source
-/// starts down and retries); the message names the device.
+/// starts down and retries); the message names the device. `flush_input`: discard what the
+/// port received before (false: a caller that just talked to the board on it keeps its bytes).
 host::Expected<std::unique_ptr<FrameSource>> open_serial_source(const std::string& path,
-                                                                std::uint32_t baud, bool wait);
+                                                                std::uint32_t baud, bool wait,
+                                                                bool flush_input = true);
 
 /// Opens a SocketCAN interface with filters for IDs base .. base + 9. A missing interface is an
 /// error unless `wait`.
