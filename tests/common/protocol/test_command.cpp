@@ -31,6 +31,17 @@ TEST(Command, WorkedExamplesOfTheProtocolDocument) {
   EXPECT_EQ(w.finish_ok(), "$GPRSP,2,RATE,OK,200*40\r\n");
   ReplyWriter e(0, false, "?");
   EXPECT_EQ(e.finish_error(CommandError::kOversized), "$GPRSP,-,?,ERR,length*0D\r\n");
+  ReplyWriter n(20, true, "READ");
+  EXPECT_EQ(n.finish_error(CommandError::kNoRecord), "$GPRSP,20,READ,ERR,norecord*1F\r\n");
+  ReplyWriter r(12, true, "STATUS");
+  EXPECT_EQ(r.finish_error(CommandError::kReplayed), "$GPRSP,12,STATUS,ERR,replay*07\r\n");
+  Command wd{
+      .seq = 5, .verb = CommandVerb::kWriteData, .value = 0, .crc = 0x181417A8, .data_len = 16};
+  const std::uint8_t head[16] = {0x41, 0x43, 0x41, 0x4C, 0x01, 0x00, 0x6C, 0x00,
+                                 0x00, 0x00, 0x00, 0x00, 0x00, 0xC0, 0xE5, 0x3F};
+  for (std::size_t i = 0; i < 16; ++i) wd.data[i] = static_cast<std::byte>(head[i]);
+  EXPECT_EQ(crc32(std::span<const std::byte>(wd.data.data(), 16)), 0x181417A8U);
+  EXPECT_EQ(encoded(wd), "$GPCMD,5,WDATA,0,4143414C01006C000000000000C0E53F,181417A8*32\r\n");
 }
 
 TEST(Command, EveryVerbRoundTripsThroughTheEncoderAndTheParser) {
