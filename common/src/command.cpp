@@ -372,6 +372,66 @@ std::string_view ReplyWriter::finish_error(CommandError e) {
   return {buf_.data(), len_};
 }
 
+std::size_t segment_sentence(std::string_view sentence, std::uint8_t counter,
+                             std::span<CanSegment> out) {
+  if (sentence.empty() || sentence.size() > kMaxSentenceLength) return 0;
+  const std::size_t n = (sentence.size() + kCanSegmentBytes - 1) / kCanSegmentBytes;
+  if (n > out.size()) return 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string_view part = sub(sentence, i * kCanSegmentBytes, kCanSegmentBytes);
+    CanSegment& f = out[i];
+    f.data = {};
+    f.data[0] = static_cast<std::uint8_t>(((counter & 0xFU) << 4U) | (i & 0xFU));
+    for (std::size_t k = 0; k < part.size(); ++k)
+      f.data[1 + k] = static_cast<std::uint8_t>(part[k]);
+    f.dlc = static_cast<std::uint8_t>(1 + part.size());
+  }
+  return n;
+}
+
+CanPushResult CanSentenceAssembler::push(std::uint8_t dlc, std::span<const std::uint8_t, 8> data) {
+  CanPushResult r;
+  if (dlc < 2 || dlc > 8) {
+    active_ = false;
+    r.error = CommandError::kMalformed;
+    return r;
+  }
+  const std::uint8_t counter = data[0] >> 4U;
+  const std::uint8_t index = data[0] & 0xFU;
+  if (index == 0) {
+    r.dropped_previous = active_;
+    active_ = true;
+    counter_ = counter;
+    next_index_ = 0;
+    len_ = 0;
+  } else if (!active_ || counter != counter_ || index != next_index_) {
+    active_ = false;
+    r.error = CommandError::kOutOfOrder;
+    return r;
+  }
+  ++next_index_;
+  for (std::size_t k = 1; k < dlc; ++k) {
+    const char c = static_cast<char>(data[k]);
+    if (c == '\n') {
+      active_ = false;
+      if (len_ > 0 && buf_[len_ - 1] == '\r') --len_;
+      r.complete = true;
+      return r;
+    }
+    if (len_ == buf_.size()) {
+      active_ = false;
+      r.error = CommandError::kOversized;
+      return r;
+    }
+    buf_[len_++] = c;
+  }
+  if (next_index_ >= kMaxCanSegments) {  // all frames a sentence may take, and no LF
+    active_ = false;
+    r.error = CommandError::kOversized;
+  }
+  return r;
+}
+
 ReplyView parse_reply(std::string_view line) {
   ReplyView r;
   std::string_view body;

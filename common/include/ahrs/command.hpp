@@ -158,6 +158,51 @@ struct ReplyView {
 };
 ReplyView parse_reply(std::string_view line);
 
+// ---------------------------------------------------------------------------------------------
+// On CAN: the same sentences, segmented. Requests on base + 6, responses on base + 7 (the
+// board's filter passes only base + 6). Each frame: byte 0 = message counter (high nibble, +1 a
+// sentence, modulo 16) and the frame's index in the sentence (low nibble), bytes 1..7 the next
+// bytes of the sentence; the last frame may be shorter. The sentence ends with its LF. A sentence
+// of 82 bytes takes 12 frames.
+inline constexpr std::size_t kCanSegmentBytes = 7;
+inline constexpr std::size_t kMaxCanSegments =
+    (kMaxSentenceLength + kCanSegmentBytes - 1) / kCanSegmentBytes;
+
+/// One frame of a segmented sentence (id, dlc 1..8, data).
+struct CanSegment {
+  std::uint8_t dlc = 0;
+  std::array<std::uint8_t, 8> data{};
+};
+
+/// Splits `sentence` (with its CR LF) into frames; returns the count, 0 when it is longer than
+/// kMaxSentenceLength or `out` is too small.
+std::size_t segment_sentence(std::string_view sentence, std::uint8_t counter,
+                             std::span<CanSegment> out);
+
+/// What one frame did to the sentence being put together.
+struct CanPushResult {
+  /// kOutOfOrder: a frame with the wrong index or counter (the sentence so far dropped);
+  /// kOversized: no LF within kMaxSentenceLength bytes; kMalformed: a frame without data.
+  CommandError error = CommandError::kNone;
+  bool complete = false;          ///< a sentence is complete: line() has it without CR LF
+  bool dropped_previous = false;  ///< a first frame came while a sentence was under way: that
+                                  ///< one was dropped (out of order); this frame starts anew
+};
+
+/// Puts segmented sentences back together, frame by frame.
+class CanSentenceAssembler {
+ public:
+  CanPushResult push(std::uint8_t dlc, std::span<const std::uint8_t, 8> data);
+  [[nodiscard]] std::string_view line() const { return {buf_.data(), len_}; }
+
+ private:
+  std::array<char, kMaxSentenceLength> buf_{};
+  std::size_t len_ = 0;
+  std::uint8_t counter_ = 0;
+  std::uint8_t next_index_ = 0;
+  bool active_ = false;
+};
+
 /// Unsigned decimal (1..10 digits, no sign) within max; false otherwise.
 bool parse_decimal(std::string_view s, std::uint32_t max, std::uint32_t& out);
 /// Exactly 8 hex digits.

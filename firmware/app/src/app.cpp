@@ -146,18 +146,7 @@ void App::kick_watchdog(std::uint64_t now_us) {
 
 void App::service_receive() {
   service_uart_commands();
-  if (hal_.can != nullptr && config_.can_enabled) {
-    const std::uint32_t command_id = ahrs::CanLayout{config_.can_base_id}.command_request_id();
-    for (int i = 0; i < 4; ++i) {  // FIFO 0 holds 3; drain it every poll
-      const Result<hal::CanFrame> f = hal_.can->receive(0);
-      if (!f.ok()) break;
-      if (!f->extended && !f->remote && f->id == command_id) {
-        ++tx_.can_rx_commands;
-      } else {
-        ++tx_.can_rx_foreign;
-      }
-    }
-  }
+  service_can_commands();
 }
 
 void App::send_sample(const Queued& q) {

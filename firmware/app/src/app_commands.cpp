@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "ahrs/calibration_record.hpp"
+#include "ahrs/can_layout.hpp"
 #include "ahrs/checksum.hpp"
 #include "ahrs/fw/app.hpp"
 
@@ -47,6 +48,73 @@ void App::service_uart_commands() {
       pending_reply_len_ = reply.size();
     }
   }
+}
+
+void App::service_can_commands() {
+  if (hal_.can == nullptr || !config_.can_enabled) return;
+  send_can_reply_frames();
+  const std::uint32_t command_id = ahrs::CanLayout{config_.can_base_id}.command_request_id();
+  for (int i = 0; i < 4; ++i) {  // FIFO 0 holds 3; drain it every poll
+    const Result<hal::CanFrame> f = hal_.can->receive(0);
+    if (!f.ok()) break;
+    if (!f->extended && !f->remote && f->id == command_id) {
+      ++tx_.can_rx_commands;
+      on_can_command_frame(*f);
+    } else {
+      ++tx_.can_rx_foreign;
+    }
+  }
+  send_can_reply_frames();
+}
+
+void App::on_can_command_frame(const hal::CanFrame& f) {
+  const ahrs::CanFrame p = hal::to_proto(f);
+  const CanPushResult r = can_line_.push(p.dlc, p.data);
+  if (r.dropped_previous) {
+    queue_can_reply(run_command(ParsedCommand{.error = CommandError::kOutOfOrder}));
+  }
+  if (r.error != CommandError::kNone) {
+    queue_can_reply(run_command(ParsedCommand{.error = r.error}));
+  } else if (r.complete) {
+    queue_can_reply(handle_command_line(can_line_.line()));
+  }
+}
+
+void App::queue_can_reply(std::string_view reply) {
+  if (reply.empty()) return;
+  if (can_reply_len_ != 0) {  // the host sent again before our reply was out: it waits for none
+    ++tx_.commands.replies_dropped;
+    return;
+  }
+  std::copy(reply.begin(), reply.end(), can_reply_.begin());
+  can_reply_len_ = reply.size();
+  can_reply_next_ = 0;
+  ++can_reply_counter_;
+}
+
+void App::send_can_reply_frames() {
+  if (can_reply_len_ == 0) return;
+  if (hal_.can->state() == hal::CanBusState::kListenOnly) {  // off the bus: no reply can go
+    ++tx_.commands.replies_dropped;
+    can_reply_len_ = 0;
+    return;
+  }
+  std::array<CanSegment, kMaxCanSegments> seg{};
+  const std::size_t n =
+      segment_sentence({can_reply_.data(), can_reply_len_}, can_reply_counter_, seg);
+  const std::uint32_t id = ahrs::CanLayout{config_.can_base_id}.command_response_id();
+  // As many frames as the queue takes now; the rest on the next polls.
+  while (can_reply_next_ < n && hal_.can->tx_space() > 0) {
+    const ahrs::CanFrame f{id, seg[can_reply_next_].dlc, seg[can_reply_next_].data};
+    if (!hal_.can->send(hal::to_hal(f)).ok()) {
+      ++tx_.commands.replies_dropped;
+      can_reply_len_ = 0;
+      return;
+    }
+    ++tx_.can_frames_sent;
+    ++can_reply_next_;
+  }
+  if (can_reply_next_ == n) can_reply_len_ = 0;
 }
 
 bool App::send_reply(std::string_view reply) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 #include "ahrs/checksum.hpp"
 #include "ahrs/command.hpp"
@@ -183,6 +184,75 @@ TEST(Reply, AFieldListTooLongForASentenceGivesNoReplyRatherThanATornOne) {
   ReplyWriter w(1, true, "READ");
   for (int i = 0; i < 20; ++i) w.field_hex32(0x12345678);
   EXPECT_TRUE(w.finish_ok().empty());
+}
+
+}  // namespace
+}  // namespace ahrs
+
+namespace ahrs {
+namespace {
+
+std::vector<CanSegment> segments(std::string_view s, std::uint8_t counter) {
+  std::array<CanSegment, kMaxCanSegments> seg{};
+  const std::size_t n = segment_sentence(s, counter, seg);
+  return {seg.begin(), seg.begin() + static_cast<std::ptrdiff_t>(n)};
+}
+
+CanPushResult push(CanSentenceAssembler& a, const CanSegment& f) {
+  return a.push(f.dlc, std::span<const std::uint8_t, 8>(f.data));
+}
+
+TEST(CanSegments, ASentenceGoesOverInSevenByteFramesAndComesBackWhole) {
+  const std::string s = "$GPCMD,13,READ,16*66\r\n";  // 22 bytes: 4 frames
+  const std::vector<CanSegment> f = segments(s, 5);
+  ASSERT_EQ(f.size(), 4U);
+  EXPECT_EQ(f[0].data[0], 0x50);
+  EXPECT_EQ(f[3].data[0], 0x53);
+  EXPECT_EQ(f[3].dlc, 2);  // one byte left: the LF
+  CanSentenceAssembler a;
+  for (std::size_t i = 0; i + 1 < f.size(); ++i) {
+    const CanPushResult r = push(a, f[i]);
+    EXPECT_EQ(r.error, CommandError::kNone);
+    EXPECT_FALSE(r.complete);
+  }
+  const CanPushResult r = push(a, f.back());
+  ASSERT_TRUE(r.complete);
+  EXPECT_EQ(a.line(), "$GPCMD,13,READ,16*66");
+  // The longest sentence takes 12 frames; one byte more does not go.
+  EXPECT_EQ(segments(std::string(kMaxSentenceLength, 'x'), 0).size(), 12U);
+  EXPECT_TRUE(segments(std::string(kMaxSentenceLength + 1, 'x'), 0).empty());
+}
+
+TEST(CanSegments, MissingReorderedRepeatedAndForeignFramesAreOutOfOrder) {
+  const std::vector<CanSegment> a = segments("$GPCMD,13,READ,16*66\r\n", 1);
+  const std::vector<CanSegment> b = segments("$GPCMD,14,READ,32*61\r\n", 2);
+  CanSentenceAssembler as;
+  EXPECT_EQ(push(as, a[0]).error, CommandError::kNone);
+  EXPECT_EQ(push(as, a[2]).error, CommandError::kOutOfOrder);  // a[1] lost
+  EXPECT_EQ(push(as, a[3]).error, CommandError::kOutOfOrder);  // nothing under way
+  EXPECT_EQ(push(as, a[0]).error, CommandError::kNone);
+  EXPECT_EQ(push(as, a[1]).error, CommandError::kNone);
+  EXPECT_EQ(push(as, a[1]).error, CommandError::kOutOfOrder);  // repeated
+  EXPECT_EQ(push(as, a[0]).error, CommandError::kNone);
+  EXPECT_EQ(push(as, b[1]).error, CommandError::kOutOfOrder);  // another sentence's frame
+  EXPECT_EQ(push(as, a[0]).error, CommandError::kNone);
+  const CanPushResult r = push(as, b[0]);  // a new sentence starts before the last ended
+  EXPECT_TRUE(r.dropped_previous);
+  for (std::size_t i = 1; i < b.size(); ++i) EXPECT_EQ(push(as, b[i]).error, CommandError::kNone);
+  EXPECT_EQ(as.line(), "$GPCMD,14,READ,32*61");
+  EXPECT_EQ(as.push(0, std::span<const std::uint8_t, 8>(a[0].data)).error,
+            CommandError::kMalformed);
+}
+
+TEST(CanSegments, TwelveFramesWithoutALineEndAreOversized) {
+  CanSentenceAssembler as;
+  CanSegment f{.dlc = 8, .data = {0, 'x', 'x', 'x', 'x', 'x', 'x', 'x'}};
+  for (std::uint8_t i = 0; i < 11; ++i) {
+    f.data[0] = i;
+    EXPECT_EQ(push(as, f).error, CommandError::kNone) << int{i};
+  }
+  f.data[0] = 11;
+  EXPECT_EQ(push(as, f).error, CommandError::kOversized);
 }
 
 }  // namespace

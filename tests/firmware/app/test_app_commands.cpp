@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "ahrs/calibration_record.hpp"
+#include "ahrs/can_layout.hpp"
 #include "ahrs/checksum.hpp"
 #include "ahrs/command.hpp"
 #include "app_fixture.hpp"
@@ -254,6 +255,122 @@ TEST(AppCommands, AReplyWaitsForRoomAndTheReceiverWaitsWithIt) {
   EXPECT_NE(out.find("$GPRSP,1,STATUS,OK"), std::string::npos);
   EXPECT_NE(out.find("$GPRSP,2,STATUS,OK"), std::string::npos);
   EXPECT_EQ(cb.app.counters().commands.replies_dropped, 0U);
+}
+
+}  // namespace
+}  // namespace ahrs
+
+namespace ahrs {
+namespace {
+
+/// A started app with CAN (the queue CAN of the fakes, 3 TX places like the mailboxes).
+struct CanCommandBoard {
+  FakeBoard b;
+  fw::App app;
+  CanLayout layout{0x100};
+  std::uint8_t counter = 0;
+
+  CanCommandBoard() : app(b.hal(true, true), config()) {
+    b.can.set_capacity(3);
+    EXPECT_TRUE(app.start().ok());
+  }
+  static fw::AppConfig config() {
+    fw::AppConfig c;
+    c.can_enabled = true;
+    return c;
+  }
+  void push(const CanSegment& s) {
+    hal::CanFrame f{};
+    f.id = layout.command_request_id();
+    f.dlc = s.dlc;
+    for (std::size_t i = 0; i < 8; ++i) f.data[i] = static_cast<std::byte>(s.data[i]);
+    b.can.push_rx(f);
+  }
+  std::vector<CanSegment> segs(const std::string& s) {
+    std::array<CanSegment, kMaxCanSegments> seg{};
+    const std::size_t n = segment_sentence(s, ++counter, seg);
+    return {seg.begin(), seg.begin() + static_cast<std::ptrdiff_t>(n)};
+  }
+  /// Polls for 50 ms, draining the TX queue as the bus would; the reply sentences (without CR
+  /// LF) put together from the response frames.
+  std::vector<std::string> run() {
+    std::vector<std::string> replies;
+    CanSentenceAssembler as;
+    for (int i = 0; i < 50; ++i) {
+      b.clock.advance_us(1000, [&] { app.poll(); });
+      app.poll();
+      for (const hal::CanFrame& f : b.can.drain()) {
+        if (f.id != layout.command_response_id()) continue;
+        const ahrs::CanFrame p = hal::to_proto(f);
+        if (as.push(p.dlc, std::span<const std::uint8_t, 8>(p.data)).complete) {
+          replies.emplace_back(as.line());
+        }
+      }
+    }
+    return replies;
+  }
+  std::vector<std::string> send(const std::string& s) {
+    for (const CanSegment& f : segs(s)) push(f);
+    return run();
+  }
+};
+
+TEST(AppCanCommands, ACommandInFramesGetsItsReplyInFramesAmongTheSampleFrames) {
+  CanCommandBoard cb;
+  const std::vector<std::string> r = cb.send(sentence("GPCMD,1,INFO"));
+  ASSERT_EQ(r.size(), 1U);
+  EXPECT_EQ(r[0].substr(0, 22), "$GPRSP,1,INFO,OK,0.3,0");      // 10 frames through a 3-frame queue
+  EXPECT_GE(cb.app.counters().can_frames_sent, 10U + 4U * 3U);  // and the sample sets of 50 ms
+  EXPECT_EQ(cb.app.counters().can_sets_dropped, 0U);
+  const std::vector<std::string> s = cb.send(sentence("GPCMD,2,RATE,250"));
+  ASSERT_EQ(s.size(), 1U);
+  EXPECT_EQ(s[0], "$GPRSP,2,RATE,OK,250*45");
+  EXPECT_EQ(cb.b.timer.rate_hz(), 250U);
+}
+
+TEST(AppCanCommands, ARecordWrittenOverCanReadsBack) {
+  CanCommandBoard cb;
+  const auto rec = record_of(some_calibration());
+  for (const std::string& s : write_sentences(rec, 1)) {
+    const std::vector<std::string> r = cb.send(s);
+    ASSERT_EQ(r.size(), 1U) << s;
+    ASSERT_TRUE(parse_reply(r[0]).ok) << r[0];
+  }
+  EXPECT_EQ(cb.app.calibration().calibration(), some_calibration());
+  const std::vector<std::string> r =
+      cb.send(encoded({.seq = 20, .verb = CommandVerb::kRead, .value = 96}));
+  ASSERT_EQ(r.size(), 1U);
+  const ReplyView v = parse_reply(r[0]);
+  ASSERT_TRUE(v.ok && v.field_count == 3);
+  std::array<std::byte, kRecordChunkBytes> chunk{};
+  std::size_t n = 0;
+  ASSERT_TRUE(parse_hex_bytes(v.fields[1], chunk, n));
+  ASSERT_EQ(n, 12U);
+  EXPECT_TRUE(std::equal(chunk.begin(), chunk.begin() + 12, rec.begin() + 96));
+}
+
+TEST(AppCanCommands, LostReorderedAndReplayedFramesAreRefusedAndCounted) {
+  CanCommandBoard cb;
+  ASSERT_EQ(cb.send(sentence("GPCMD,1,STATUS")).size(), 1U);  // accepted 1
+  std::vector<CanSegment> f = cb.segs(sentence("GPCMD,2,STATUS"));
+  cb.push(f[0]);
+  cb.push(f[2]);  // f[1] lost: out of order
+  std::vector<std::string> r = cb.run();
+  ASSERT_EQ(r.size(), 1U);
+  EXPECT_EQ(parse_reply(r[0]).error, CommandError::kOutOfOrder);
+  // The whole sentence again with the seq already used: a replay.
+  r = cb.send(sentence("GPCMD,1,STATUS"));
+  ASSERT_EQ(r.size(), 1U);
+  EXPECT_EQ(parse_reply(r[0]).error, CommandError::kReplayed);
+  // A foreign frame on another ID is counted apart and answered by nothing.
+  hal::CanFrame other{};
+  other.id = 0x123;
+  other.dlc = 8;
+  cb.b.can.push_rx(other);
+  EXPECT_TRUE(cb.run().empty());
+  const fw::AppCounters c = cb.app.counters();
+  EXPECT_EQ(c.commands, (fw::CommandCounters{.accepted = 1, .out_of_order = 1, .replayed = 1}));
+  EXPECT_EQ(c.can_rx_foreign, 1U);
 }
 
 }  // namespace

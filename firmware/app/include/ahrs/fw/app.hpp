@@ -192,6 +192,10 @@ class App final : public hal::TickHandler, private AdcReadHandler {
   void kick_watchdog(std::uint64_t now_us);
   void skip_ticks();
   void service_uart_commands();
+  void service_can_commands();
+  void on_can_command_frame(const hal::CanFrame& f);
+  void queue_can_reply(std::string_view reply);
+  void send_can_reply_frames();
   std::string_view run_command(const ParsedCommand& p);
   CommandError run_verb(const Command& c, ReplyWriter& w);
   CommandError set_rate(std::uint32_t rate_hz);
@@ -250,6 +254,11 @@ class App final : public hal::TickHandler, private AdcReadHandler {
   std::array<char, kMaxSentenceLength> pending_reply_{};  ///< a reply waiting for UART room
   std::size_t pending_reply_len_ = 0;
   bool reboot_requested_ = false;
+  CanSentenceAssembler can_line_;
+  std::array<char, kMaxSentenceLength> can_reply_{};  ///< the reply being sent on CAN
+  std::size_t can_reply_len_ = 0;
+  std::size_t can_reply_next_ = 0;  ///< its next frame
+  std::uint8_t can_reply_counter_ = 0;
 };
 
 }  // namespace ahrs::fw
