@@ -1,5 +1,6 @@
 // `ahrs board info | set | write-calibration | read-calibration | reboot`: the board's command
-// channel (docs/protocol.md) from the command line, on --serial DEV [--baud N].
+// channel (docs/protocol.md) from the command line, on --serial DEV [--baud N] or --can IFACE
+// [--can-base-id ID].
 //
 //   ahrs board info --serial /dev/ttyUSB0
 //   ahrs board set --serial /dev/ttyUSB0 --rate 200
@@ -29,6 +30,7 @@ struct LinkOptions {
   std::string serial;
   std::uint32_t baud = 115200;
   std::string can;
+  std::uint16_t can_base_id = 0x100;
 };
 
 struct SetOptions {
@@ -47,6 +49,9 @@ void add_link_options(CLI::App* c, bool with_can = true) {
   c->add_option("--serial", g_link.serial, "the board's serial port (tty or pty)");
   c->add_option("--baud", g_link.baud, "baud rate")->capture_default_str();
   if (with_can) c->add_option("--can", g_link.can, "SocketCAN interface (e.g. can0)");
+  c->add_option("--can-base-id", g_link.can_base_id, "the board's 11-bit CAN base identifier")
+      ->check(CLI::Range(0, 0x7F6))
+      ->capture_default_str();
 }
 
 // `set` has one --can for both meanings of the command line: "on"/"off" is the CAN
@@ -63,11 +68,11 @@ void split_set_can() {
 }
 
 std::unique_ptr<io::BoardClient> connect() {
-  if (!g_link.can.empty()) {
-    fail(2, "--can: the command channel on CAN is not implemented yet; use --serial");
+  if (g_link.serial.empty() == g_link.can.empty()) {
+    fail(2, "give the board's link: --serial DEV or --can IFACE (one of them)");
   }
-  if (g_link.serial.empty()) fail(2, "give the board's link: --serial DEV");
-  auto c = io::BoardClient::open_serial(g_link.serial, g_link.baud);
+  auto c = g_link.can.empty() ? io::BoardClient::open_serial(g_link.serial, g_link.baud)
+                              : io::BoardClient::open_can(g_link.can, g_link.can_base_id);
   if (!c) fail(1, c.error());
   return std::move(*c);
 }

@@ -48,16 +48,14 @@ struct HeldBytes {
 /// arrive meanwhile are kept in `held` for the session.
 void calibration_from_board(const Failure& fail, const io::RunOptions& o, io::SessionConfig& cfg,
                             std::vector<HeldBytes>& held) {
-  if (o.serial.empty()) {
-    fail(1,
-         "no calibration: give --calibration FILE (the board's own record can be read over "
-         "--serial only so far; CAN commands are not implemented yet)");
-  }
+  const bool can = o.serial.empty();
+  const std::string& link = can ? o.can : o.serial;
   const std::string choices =
       "give --calibration FILE (or calibration.file in --config), or store a calibration on the "
-      "board: ahrs board write-calibration --serial " +
-      o.serial + " --calibration FILE";
-  auto client = io::BoardClient::open_serial(o.serial, o.session.baud);
+      "board: ahrs board write-calibration " +
+      std::string(can ? "--can " : "--serial ") + link + " --calibration FILE";
+  auto client = can ? io::BoardClient::open_can(o.can, cfg.pipeline.can_layout.base_id)
+                    : io::BoardClient::open_serial(o.serial, o.session.baud);
   if (!client) {
     fail(1, "no calibration: the board's record cannot be read: " + client.error().message + "; " +
                 choices);
@@ -69,8 +67,7 @@ void calibration_from_board(const Failure& fail, const io::RunOptions& o, io::Se
   auto record = (*client)->read_calibration();
   if (!record) {
     if (record.error().code == StatusCode::kNotFound) {
-      fail(1,
-           "no calibration: the board on " + o.serial + " has no calibration record; " + choices);
+      fail(1, "no calibration: the board on " + link + " has no calibration record; " + choices);
     }
     fail(1, "no calibration: " + record.error().message + "; " + choices);
   }
@@ -81,7 +78,7 @@ void calibration_from_board(const Failure& fail, const io::RunOptions& o, io::Se
   cfg.pipeline.calibration = *host;
   char crc[16];
   std::snprintf(crc, sizeof crc, "%08X", ahrs::make_record(*record).crc32);
-  cfg.calibration_source = "the board's record on " + o.serial + " (CRC-32 0x" + crc + ")";
+  cfg.calibration_source = "the board's record on " + link + " (CRC-32 0x" + crc + ")";
   cfg.flush_input = false;  // the frames after the last held byte are waiting on the port
 }
 

@@ -76,6 +76,11 @@ endforeach()
 ahrs_add_script_test(e2e_board_control
   COMMAND ${AHRS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_board_control.py ${_e2e_bins}
   LABELS integration TIMEOUT 180)
+# The same on vcan0: the command sentences segmented into CAN frames.
+ahrs_add_script_test(e2e_board_control_can
+  COMMAND ${AHRS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_board_control.py ${_e2e_bins}
+          --can vcan0
+  LABELS can TIMEOUT 180)
 # Fast rotation with rest breaks and a gyro scale error (a held-out failure class of the default
 # filter, issue 9) from the simulated board's firmware through `ahrs replay`: heading back within
 # 1 deg 15 s into each rest, and `gyro` alone must fail it. The script's other two scenarios,

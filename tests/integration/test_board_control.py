@@ -1,7 +1,10 @@
 #!/usr/bin/python3
 """End to end over a pty: the board's command channel (docs/protocol.md).
 
-    test_board_control.py --board BOARD_SIM --ahrs AHRS
+    test_board_control.py --board BOARD_SIM --ahrs AHRS [--can IFACE]
+
+With --can the same steps run on SocketCAN (the sentences segmented into frames on base + 6 and
+base + 7; the board has no UART then), and the serial-only failure checks are left out.
 
 ahrs-board-sim (the firmware app on Linux, its flash a file) on a pty, and `ahrs board ...` /
 `ahrs run` against it through the host's real termios code:
@@ -35,6 +38,7 @@ import e2e  # noqa: E402
 import test_serial_e2e  # noqa: E402  (the attitude tolerance of e2e_serial_checked)
 
 RUN_S = 25
+LINK = "--serial"
 
 
 def ahrs_cmd(ahrs, args, timeout=30):
@@ -45,8 +49,13 @@ def ahrs_cmd(ahrs, args, timeout=30):
 
 
 def start_board(a, w, flash, name, extra=()):
-    board = e2e.Proc(name, [a.board, "--out", "pty", "--pty-hold", "--flash", flash,
-                            "--duration", 0, *extra], w)
+    """The board on a pty (its path) or on CAN (the interface)."""
+    link = ["--can", a.can] if a.can else ["--out", "pty", "--pty-hold"]
+    board = e2e.Proc(name, [a.board, *link, "--flash", flash, "--duration", 0, *extra], w)
+    if a.can:
+        e2e.wait_for(lambda: "ahrs-board-sim: scenario" in board.stderr_text(), 15,
+                     "the board to start")
+        return board, a.can
     return board, e2e.wait_pty(board)
 
 
@@ -119,8 +128,13 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--board", required=True)
     ap.add_argument("--ahrs", required=True)
+    ap.add_argument("--can", help="run on this SocketCAN interface instead of a pty")
     a = ap.parse_args()
-    w = e2e.workdir("board-control")
+    global LINK
+    if a.can:
+        e2e.require_vcan()
+        LINK = "--can"
+    w = e2e.workdir("board-control-can" if a.can else "board-control")
     flash = os.path.join(w, "flash.bin")
     cal = os.path.join(w, "cal.toml")
     back = os.path.join(w, "back.toml")
@@ -130,27 +144,28 @@ def main():
 
     # 1. An empty flash file.
     board, dev = start_board(a, w, flash, "board1", ["--scenario", "still"])
-    r = ahrs_cmd(a.ahrs, ["board", "info", "--serial", dev])
+    r = ahrs_cmd(a.ahrs, ["board", "info", LINK, dev])
     e2e.check(r.returncode == 0 and "calibration record: missing" in r.stdout, "info")
     e2e.check(re.search(r"firmware 0\.3 +build 51D0B0A2 +uid [0-9A-F]{24}", r.stdout), "info")
     with open(flash, "rb") as f:
         e2e.check(set(f.read()) == {0xFF}, "the new flash file is not erased")
-    r = ahrs_cmd(a.ahrs, ["board", "read-calibration", "--serial", dev, "--out", back])
+    r = ahrs_cmd(a.ahrs, ["board", "read-calibration", LINK, dev, "--out", back])
     e2e.check(r.returncode == 1 and "has no calibration record" in r.stderr, "read, no record")
-    r = ahrs_cmd(a.ahrs, ["run", "--serial", dev, "--duration", 2, "--out", os.devnull])
+    r = ahrs_cmd(a.ahrs, ["run", LINK, dev, "--duration", 2, "--out", os.devnull])
     e2e.check(r.returncode == 1 and "has no calibration record" in r.stderr and
               "--calibration FILE" in r.stderr and "ahrs board write-calibration" in r.stderr,
               "ahrs run on a board without a record must name the choices")
-    r = ahrs_cmd(a.ahrs, ["board", "set", "--serial", dev, "--can", "on"])
-    e2e.check(r.returncode == 1 and "the board refused CAN: state" in r.stderr, "refusal")
+    if not a.can:
+        r = ahrs_cmd(a.ahrs, ["board", "set", LINK, dev, "--can", "on"])
+        e2e.check(r.returncode == 1 and "the board refused CAN: state" in r.stderr, "refusal")
 
     # 2. Write, read back.
-    r = ahrs_cmd(a.ahrs, ["board", "write-calibration", "--serial", dev, "--calibration", cal])
+    r = ahrs_cmd(a.ahrs, ["board", "write-calibration", LINK, dev, "--calibration", cal])
     e2e.check(r.returncode == 0 and "identical" in r.stdout, "write-calibration")
-    r = ahrs_cmd(a.ahrs, ["board", "read-calibration", "--serial", dev, "--out", back])
+    r = ahrs_cmd(a.ahrs, ["board", "read-calibration", LINK, dev, "--out", back])
     e2e.check(r.returncode == 0, "read-calibration")
     e2e.check(show(a.ahrs, cal) == show(a.ahrs, back), "the record read back differs")
-    r = ahrs_cmd(a.ahrs, ["board", "info", "--serial", dev])
+    r = ahrs_cmd(a.ahrs, ["board", "info", LINK, dev])
     e2e.check("calibration record: valid" in r.stdout, "info after the write")
     e2e.check(board.stop() == 0, "board 1 did not stop cleanly")
 
@@ -158,7 +173,7 @@ def main():
     with open(flash, "rb") as f:
         e2e.check(set(f.read()) != {0xFF}, "the flash file holds no record after the write")
     board, dev = start_board(a, w, flash, "board2", ["--scenario", "still"])
-    r = ahrs_cmd(a.ahrs, ["board", "read-calibration", "--serial", dev, "--out", back2])
+    r = ahrs_cmd(a.ahrs, ["board", "read-calibration", LINK, dev, "--out", back2])
     e2e.check(r.returncode == 0, "read-calibration after the restart")
     e2e.check(show(a.ahrs, cal) == show(a.ahrs, back2), "the record changed across a restart")
     e2e.check(board.stop() == 0, "board 2 did not stop cleanly")
@@ -167,7 +182,7 @@ def main():
     truth = os.path.join(w, "truth.csv")
     est = os.path.join(w, "est.csv")
     board, dev = start_board(a, w, flash, "board3", ["--scenario", "cart", "--truth", truth])
-    host = e2e.Proc("host", [a.ahrs, "run", "--serial", dev, "--out", est, "--format", "csv",
+    host = e2e.Proc("host", [a.ahrs, "run", LINK, dev, "--out", est, "--format", "csv",
                              "--duration", RUN_S], w)
     rc = host.wait(RUN_S + 30)
     e2e.check(rc == 0, f"ahrs run exited with {rc}: {host.stderr_text()}")
@@ -177,6 +192,9 @@ def main():
     e2e.check(f"| cal the board's record on {dev}" in err,
               "the status line does not say where the calibration came from")
     m = re.findall(r"\| lost (\d+)", err)
+    # Serial: the frames that came during the command are decoded (held by the client), the port
+    # is not flushed when the session opens it. CAN: the session's socket opens after the
+    # command; its first frame starts the count, so nothing shows as lost either.
     e2e.check(m and int(m[-1]) <= 2, f"samples lost around the start-up command: {m}")
     board.stop()
     s = e2e.check_attitude(truth, est, test_serial_e2e.TOLERANCE_RMSE_DEG,
@@ -185,11 +203,12 @@ def main():
     e2e.check(s["match"] == "counter", "checked-form output should carry the counter")
 
     # 5. The rate set over the channel; the host adopts it.
-    board, dev = start_board(a, w, flash, "board4", ["--scenario", "still", "--baud", 230400])
-    r = ahrs_cmd(a.ahrs, ["board", "set", "--serial", dev, "--baud", 230400, "--rate", 200])
+    baud = [] if a.can else ["--baud", 230400]
+    board, dev = start_board(a, w, flash, "board4", ["--scenario", "still", *baud])
+    r = ahrs_cmd(a.ahrs, ["board", "set", LINK, dev, *baud, "--rate", 200])
     e2e.check(r.returncode == 0 and "rate 200 Hz" in r.stdout, "set --rate 200")
     est200 = os.path.join(w, "est200.csv")
-    r = ahrs_cmd(a.ahrs, ["run", "--serial", dev, "--baud", 230400, "--calibration", cal,
+    r = ahrs_cmd(a.ahrs, ["run", LINK, dev, *baud, "--calibration", cal,
                           "--out", est200, "--format", "csv", "--duration", 6], timeout=40)
     e2e.check(r.returncode == 0, "ahrs run at 200 Hz")
     e2e.check("board reports a sample rate of 200 Hz" in r.stderr,
@@ -201,7 +220,8 @@ def main():
     e2e.check(len(t) > 400 and set(steps) == {0.005}, f"output steps {sorted(set(steps))}")
     board.stop()
 
-    check_failures(a, w, cal)
+    if not a.can:
+        check_failures(a, w, cal)
     e2e.log("PASS")
 
 

@@ -12,10 +12,10 @@
 //                                  4-5 sample_rate_hz u16 | 6 calibration_state u8 |
 //                                  7 flags: bit 0 clock_fallback, bit 1 sample_gap,
 //                                    bits 4-6 can_state (CanState), bits 2, 3, 7 zero
-//   base + 6  AHRS_CMD_REQUEST   reserved, host -> board: the command channel, see issue 11 /
-//                                docs/protocol.md when it lands. The only ID the board receives
+//   base + 6  AHRS_CMD_REQUEST   host -> board: command sentences, 7 bytes a frame (command.hpp,
+//                                docs/protocol.md "On CAN"). The only ID the board receives
 //                                (its acceptance filter passes nothing else).
-//   base + 7  AHRS_CMD_RESPONSE  reserved, board -> host: the command channel's responses.
+//   base + 7  AHRS_CMD_RESPONSE  board -> host: the reply sentences, the same way.
 //   base + 8  AHRS_STATUS_3   8    0-3 can_sets_dropped u32 | 4-5 can_tx_aborted u16 |
 //                                  6 can_bus_off u8 | 7 can_rx_overruns u8
 //   base + 9  AHRS_STATUS_4   8    0-3 uart_rx_bytes u32 | 4-7 uart_rx_overruns u32
@@ -66,7 +66,7 @@ inline constexpr std::uint32_t kCanMaxStdId = 0x7FFu;
 /// Frames per sample set (accel, gyro, mag) and status frames.
 inline constexpr std::size_t kSampleFrameCount = 3;
 inline constexpr std::size_t kStatusFrameCount = 5;
-/// Offsets from the base of the command channel (reserved, see the table above).
+/// Offsets from the base of the command channel (see the table above).
 inline constexpr std::uint32_t kCommandRequestOffset = 6;
 inline constexpr std::uint32_t kCommandResponseOffset = 7;
 /// Offset of status frames 3 and 4 (after the command channel).
@@ -97,7 +97,7 @@ struct CanLayout {
     return base_id +
            static_cast<std::uint32_t>(i < 3 ? kSampleFrameCount + i : kStatusHighOffset + (i - 3));
   }
-  /// The command channel (reserved): requests host -> board, responses board -> host.
+  /// The command channel: requests host -> board, responses board -> host.
   constexpr std::uint32_t command_request_id() const { return base_id + kCommandRequestOffset; }
   constexpr std::uint32_t command_response_id() const { return base_id + kCommandResponseOffset; }
   friend constexpr bool operator==(const CanLayout&, const CanLayout&) = default;

@@ -6,8 +6,10 @@
 #include <random>
 
 #include "ahrs/calibration_record.hpp"
+#include "ahrs/can_layout.hpp"
 #include "ahrs/checksum.hpp"
 #include "ahrs/hal/posix/serial_port.hpp"
+#include "ahrs/hal/posix/socketcan.hpp"
 
 namespace ahrs::io {
 namespace {
@@ -56,8 +58,17 @@ std::string_view explain(CommandError e) {
   return "unknown reason";
 }
 
-BoardClient::BoardClient(hal::ByteStream& link, std::string name)
-    : link_(link), name_(std::move(name)) {
+BoardClient::BoardClient(hal::CanBus& bus, std::uint16_t base_id, std::string name)
+    : BoardClient(std::move(name)) {
+  bus_ = &bus;
+  base_id_ = base_id;
+}
+
+BoardClient::BoardClient(hal::ByteStream& link, std::string name) : BoardClient(std::move(name)) {
+  link_ = &link;
+}
+
+BoardClient::BoardClient(std::string name) : name_(std::move(name)) {
   // A fresh start of the sequence: INFO (sent first by open_serial) resets the board's window,
   // and a random start keeps two runs of the host apart on a board that saw the first.
   std::random_device rd;
@@ -75,6 +86,72 @@ host::Expected<std::unique_ptr<BoardClient>> BoardClient::open_serial(const std:
   auto client = std::make_unique<BoardClient>(*port, path);
   client->owned_ = std::move(port);
   return client;
+}
+
+host::Expected<std::unique_ptr<BoardClient>> BoardClient::open_can(const std::string& interface,
+                                                                   std::uint16_t base_id) {
+  auto can = std::make_unique<hal::posix::SocketCan>();
+  hal::posix::SocketCanOptions co;
+  co.error_frames = false;
+  co.filters = {{.id = CanLayout{base_id}.command_response_id()}};
+  if (Status s = can->open(interface, co); !s.ok()) {
+    return host::Error{s.code(),
+                       "cannot open CAN interface " + interface + ": " + can->error_text()};
+  }
+  auto client = std::make_unique<BoardClient>(*can, base_id, interface);
+  client->owned_bus_ = std::move(can);
+  return client;
+}
+
+host::Expected<void> BoardClient::send_sentence(std::span<const char> sentence) {
+  if (bus_ != nullptr) {
+    std::array<CanSegment, kMaxCanSegments> seg{};
+    const std::size_t n = segment_sentence({sentence.data(), sentence.size()}, ++can_counter_, seg);
+    for (std::size_t i = 0; i < n; ++i) {
+      const ahrs::CanFrame f{CanLayout{base_id_}.command_request_id(), seg[i].dlc, seg[i].data};
+      if (!bus_->send(hal::to_hal(f)).ok()) {
+        return host::Error{StatusCode::kUnavailable, name_ + ": cannot send to the board"};
+      }
+    }
+    return {};
+  }
+  std::span<const std::byte> bytes = std::as_bytes(sentence);
+  const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms_);
+  while (!bytes.empty()) {
+    const Result<std::size_t> w = link_->write(bytes);
+    if (!w.ok()) return host::Error{StatusCode::kUnavailable, name_ + ": cannot send to the board"};
+    bytes = bytes.subspan(*w);
+    if (!bytes.empty() && Clock::now() > deadline) {
+      return host::Error{StatusCode::kDeadlineExceeded, name_ + ": the link does not take data"};
+    }
+  }
+  if (auto* port = dynamic_cast<hal::posix::SerialPort*>(link_)) (void)port->flush(timeout_ms_);
+  return {};
+}
+
+host::Expected<void> BoardClient::receive(std::uint32_t timeout_ms,
+                                          std::vector<std::string>& replies) {
+  if (bus_ != nullptr) {
+    const Result<hal::CanFrame> f = bus_->receive(timeout_ms);
+    if (f.ok()) {
+      const ahrs::CanFrame p = hal::to_proto(*f);
+      if (p.id == CanLayout{base_id_}.command_response_id() &&
+          can_rx_.push(p.dlc, std::span<const std::uint8_t, 8>(p.data)).complete) {
+        replies.emplace_back(can_rx_.line());
+      }
+    } else if (f.status().code() != StatusCode::kDeadlineExceeded) {
+      return host::Error{StatusCode::kUnavailable, name_ + ": the CAN interface went away"};
+    }
+    return {};
+  }
+  std::array<std::byte, 512> buf{};
+  const Result<std::size_t> n = link_->read(buf, timeout_ms);
+  if (n.ok()) {
+    take_bytes(std::span<const std::byte>(buf.data(), *n), replies);
+  } else if (n.status().code() != StatusCode::kDeadlineExceeded) {
+    return host::Error{StatusCode::kUnavailable, name_ + ": the link went away"};
+  }
+  return {};
 }
 
 void BoardClient::take_bytes(std::span<const std::byte> bytes, std::vector<std::string>& replies) {
@@ -121,7 +198,6 @@ void BoardClient::take_bytes(std::span<const std::byte> bytes, std::vector<std::
 
 host::Expected<std::string> BoardClient::await_reply(std::uint16_t seq, std::string_view verb) {
   const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms_);
-  std::array<std::byte, 512> buf{};
   std::vector<std::string> replies;
   while (true) {
     for (std::string& line : replies) {
@@ -134,12 +210,8 @@ host::Expected<std::string> BoardClient::await_reply(std::uint16_t seq, std::str
     const auto left =
         std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
     if (left.count() <= 0) break;
-    const Result<std::size_t> n = link_.read(buf, static_cast<std::uint32_t>(left.count()));
-    if (n.ok()) {
-      take_bytes(std::span<const std::byte>(buf.data(), *n), replies);
-    } else if (n.status().code() != StatusCode::kDeadlineExceeded) {
-      return host::Error{StatusCode::kUnavailable,
-                         name_ + ": the link went away while waiting for " + to_text(verb)};
+    if (auto r = receive(static_cast<std::uint32_t>(left.count()), replies); !r) {
+      return host::Error{r.error().code, r.error().message + " while waiting for " + to_text(verb)};
     }
   }
   return host::Error{StatusCode::kDeadlineExceeded,
@@ -157,17 +229,7 @@ host::Expected<std::vector<std::string>> BoardClient::transact(Command c) {
   std::array<char, kMaxSentenceLength> out{};
   const std::size_t n = encode_command(c, out);
   if (n == 0) return host::Error{StatusCode::kInternal, "command does not fit a sentence"};
-  std::span<const std::byte> bytes = std::as_bytes(std::span(out.data(), n));
-  const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms_);
-  while (!bytes.empty()) {
-    const Result<std::size_t> w = link_.write(bytes);
-    if (!w.ok()) return host::Error{StatusCode::kUnavailable, name_ + ": cannot send to the board"};
-    bytes = bytes.subspan(*w);
-    if (!bytes.empty() && Clock::now() > deadline) {
-      return host::Error{StatusCode::kDeadlineExceeded, name_ + ": the link does not take data"};
-    }
-  }
-  if (auto* port = dynamic_cast<hal::posix::SerialPort*>(&link_)) (void)port->flush(timeout_ms_);
+  if (auto sent = send_sentence(std::span<const char>(out.data(), n)); !sent) return sent.error();
   const std::string verb = to_string(c.verb);
   host::Expected<std::string> line = await_reply(c.seq, verb);
   if (!line) return line.error();

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "ahrs/can_layout.hpp"
+#include "ahrs/command.hpp"
 
 namespace {
 
@@ -68,15 +69,25 @@ void emit_status(double t, const BoardStatus& s) {
   emit(t, frames[4], {{"UartRxBytes", s.uart_rx_bytes}, {"UartRxOverruns", s.uart_rx_overruns}});
 }
 
-/// The command channel's IDs are reserved (its layout comes with the board-control issue): the
-/// DBC holds both messages with DLC 8 and no signals yet.
-void emit_reserved(double t) {
-  const ahrs::CanLayout layout{};
-  for (std::uint32_t id : {layout.command_request_id(), layout.command_response_id()}) {
+/// The command channel: a sentence segmented into frames (command.hpp), each full frame with
+/// its counter, index and the 7 text bytes as one little-endian number.
+void emit_command(double t, std::uint32_t id, const char* sentence, std::uint8_t counter,
+                  const char* prefix) {
+  std::array<ahrs::CanSegment, ahrs::kMaxCanSegments> seg{};
+  const std::size_t n = ahrs::segment_sentence(sentence, counter, seg);
+  const std::string index = std::string(prefix) + "FrameIndex";
+  const std::string count = std::string(prefix) + "MessageCounter";
+  const std::string text = std::string(prefix) + "Text";
+  for (std::size_t i = 0; i < n; ++i) {
+    if (seg[i].dlc != 8) continue;  // the DBC describes full frames
     CanFrame f;
     f.id = id;
     f.dlc = 8;
-    emit(t, f, {});
+    f.data = seg[i].data;
+    unsigned long v = 0;
+    for (int k = 7; k >= 1; --k) v = (v << 8U) | f.data[static_cast<std::size_t>(k)];
+    emit(t, f,
+         {{index.c_str(), f.data[0] & 0xFU}, {count.c_str(), f.data[0] >> 4U}, {text.c_str(), v}});
   }
 }
 
@@ -130,7 +141,9 @@ int main() {
   mx.uart_rx_bytes = 0xFFFFFFFFu;
   mx.uart_rx_overruns = 0xFFFFFFFFu;
   emit_status(2.0, mx);
-  emit_reserved(2.5);
+  const ahrs::CanLayout layout{};
+  emit_command(2.5, layout.command_request_id(), "$GPCMD,2,RATE,250*76\r\n", 1, "CmdReq");
+  emit_command(2.6, layout.command_response_id(), "$GPRSP,2,RATE,OK,250*45\r\n", 15, "CmdRsp");
   std::uniform_int_distribution<std::uint32_t> u32;
   for (int i = 0; i < 16; ++i) {
     BoardStatus r;

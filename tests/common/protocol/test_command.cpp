@@ -257,3 +257,22 @@ TEST(CanSegments, TwelveFramesWithoutALineEndAreOversized) {
 
 }  // namespace
 }  // namespace ahrs
+
+namespace ahrs {
+namespace {
+
+TEST(CanSegments, TheWorkedExampleOfTheProtocolDocument) {
+  std::array<CanSegment, kMaxCanSegments> seg{};
+  const std::string s = "$GPCMD,2,RATE,250*76\r\n";
+  ASSERT_EQ(segment_sentence(s, 1, seg), 4U);
+  const std::array<std::uint8_t, 8> f0{0x10, 0x24, 0x47, 0x50, 0x43, 0x4D, 0x44, 0x2C};
+  const std::array<std::uint8_t, 8> f2{0x12, 0x32, 0x35, 0x30, 0x2A, 0x37, 0x36, 0x0D};
+  EXPECT_EQ(seg[0].data, f0);
+  EXPECT_EQ(seg[2].data, f2);
+  EXPECT_EQ(seg[3].dlc, 2);
+  EXPECT_EQ(seg[3].data[0], 0x13);
+  EXPECT_EQ(seg[3].data[1], 0x0A);
+}
+
+}  // namespace
+}  // namespace ahrs

@@ -28,6 +28,7 @@
 #include "ahrs/command.hpp"
 #include "ahrs/gpadc.hpp"
 #include "ahrs/hal/byte_stream.hpp"
+#include "ahrs/hal/can.hpp"
 #include "ahrs/host/expected.hpp"
 
 namespace ahrs::io {
@@ -58,6 +59,11 @@ class BoardClient {
 
   /// Over `link`, which must outlive the client. `name` prefixes error messages (the device).
   BoardClient(hal::ByteStream& link, std::string name);
+  /// Over CAN: requests on base + 6, replies from base + 7 (docs/protocol.md, "On CAN").
+  BoardClient(hal::CanBus& bus, std::uint16_t base_id, std::string name);
+  /// Opens a SocketCAN interface with a filter for the response ID.
+  static host::Expected<std::unique_ptr<BoardClient>> open_can(const std::string& interface,
+                                                               std::uint16_t base_id);
   /// Opens a serial port (or pty). The first command of a client is preceded by INFO, which
   /// restarts the board's sequence window.
   static host::Expected<std::unique_ptr<BoardClient>> open_serial(const std::string& path,
@@ -87,12 +93,22 @@ class BoardClient {
   host::Expected<std::vector<std::string>> transact(Command c);
 
  private:
+  explicit BoardClient(std::string name);
   host::Expected<std::string> await_reply(std::uint16_t seq, std::string_view verb);
   /// Splits received bytes: $GPRSP sentences into `replies`, all else to on_other_bytes_.
   void take_bytes(std::span<const std::byte> bytes, std::vector<std::string>& replies);
 
-  hal::ByteStream& link_;
+  host::Expected<void> send_sentence(std::span<const char> sentence);
+  /// Waits up to `timeout_ms` for input; appends the replies that came.
+  host::Expected<void> receive(std::uint32_t timeout_ms, std::vector<std::string>& replies);
+
+  hal::ByteStream* link_ = nullptr;  ///< serial, or
+  hal::CanBus* bus_ = nullptr;       ///< CAN
+  std::uint16_t base_id_ = 0x100;
+  CanSentenceAssembler can_rx_;
+  std::uint8_t can_counter_ = 0;
   std::unique_ptr<hal::ByteStream> owned_;
+  std::unique_ptr<hal::CanBus> owned_bus_;
   std::string name_;
   std::uint32_t timeout_ms_ = 1000;
   std::uint16_t seq_;
