@@ -46,6 +46,7 @@ endfunction()
 ahrs_add_fuzzer(fuzz_gpadc LIBS ahrs_common)
 ahrs_add_fuzzer(fuzz_can_reassembler LIBS ahrs_common)
 ahrs_add_fuzzer(fuzz_command LIBS ahrs_common)
+ahrs_add_fuzzer(fuzz_command_can LIBS ahrs_common)
 # Files a user hands in.
 ahrs_add_fuzzer(fuzz_candump_log LIBS ahrs_io)
 ahrs_add_fuzzer(fuzz_raw_log LIBS ahrs_io)
