@@ -14,6 +14,8 @@
 #                         second boot reports the overflow and runs on
 #   stm32_qemu_rx         the receive line: bytes written to QEMU's -serial stdio reach the app of
 #                         the real image (uart_rx_bytes in the status); every byte accounted for
+#   stm32_qemu_command    the command channel: INFO, STATUS, RATE, a replay and a bad checksum
+#                         sent on -serial stdio; every reply checked, the new rate in the status
 #   stm32_qemu_fault      boots ahrs-fw-faulttest (the same sources with AHRS_FW_TEST_FAULT_AFTER_MS):
 #                         it hits an undefined instruction, the fault handler records it and
 #                         resets, the second boot reports exactly that fault and runs on
@@ -71,6 +73,12 @@ add_test(NAME stm32_qemu_rx
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_rx.py
                  --qemu ${AHRS_QEMU_SYSTEM_ARM} --image ${AHRS_FIRMWARE_IMAGE} --seconds 4)
 set_tests_properties(stm32_qemu_rx PROPERTIES LABELS "qemu;firmware" TIMEOUT 60)
+
+# The command channel in the real image: commands on -serial stdio, the replies checked.
+add_test(NAME stm32_qemu_command
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/qemu_command.py
+                 --qemu ${AHRS_QEMU_SYSTEM_ARM} --image ${AHRS_FIRMWARE_IMAGE} --seconds 5)
+set_tests_properties(stm32_qemu_command PROPERTIES LABELS "qemu;firmware" TIMEOUT 60)
 
 # The QEMU board variant: the image's sample path with codes from a host file (semihosting),
 # its frames byte for byte against common's encoder on the host, in both forms; and the
