@@ -59,13 +59,14 @@ void check_codes_csv(const std::string& text) {
   std::istringstream in(text);
   const auto first = ahrs::cal::read_code_csv(in, "fuzz.csv");
   if (!first) {
-    FUZZ_CHECK(first.error().starts_with("fuzz.csv"), "error without the source: " + first.error());
+    FUZZ_CHECK(first.message().starts_with("fuzz.csv"),
+               "error without the source: " + first.message());
     return;
   }
   for (const std::string& again : {write_plain(*first), write_hex(*first)}) {
     std::istringstream in2(again);
     const auto second = ahrs::cal::read_code_csv(in2, "again.csv");
-    FUZZ_CHECK(second.ok(), "own form rejected: " + (second ? std::string() : second.error()));
+    FUZZ_CHECK(second.ok(), "own form rejected: " + (second ? std::string() : second.message()));
     FUZZ_CHECK(same(*first, *second), "codes changed on the way back:\n" + again.substr(0, 300));
   }
 }
@@ -86,7 +87,7 @@ void check_capture(std::string text, bool append_frame) {
   std::uint64_t rejected = 0;
   const auto got = ahrs::cal::read_gpadc_capture(in, "fuzz.cap", &rejected);
   if (append_frame) {
-    FUZZ_CHECK(got.ok(), "a capture ending in a valid frame: " + got.error());
+    FUZZ_CHECK(got.ok(), "a capture ending in a valid frame: " + got.message());
     FUZZ_CHECK(got->back().codes == known.codes, "the last frame read is not the one appended");
   }
 }

@@ -16,11 +16,14 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text = ahrs::fuzz::as_text(data, size);
   ahrs::io::RunOptions opts;
-  opts.out = "untouched";
-  std::string error;
-  if (!ahrs::io::apply_config_text(text, "fuzz.toml", "/fuzz-base", opts, error)) {
+  opts.session.out_path = "untouched";
+  const ahrs::host::Expected<void> applied =
+      ahrs::io::apply_config_text(text, "fuzz.toml", "/fuzz-base", opts);
+  if (!applied) {
+    const std::string& error = applied.message();
     FUZZ_CHECK(error.starts_with("fuzz.toml"), "error without the source: " + error);
-    FUZZ_CHECK(opts.out == "untouched" && opts.serial.empty() && opts.filter == "mekf",
+    FUZZ_CHECK(opts.session.out_path == "untouched" && opts.serial.empty() &&
+                   opts.session.pipeline.filter == "mekf",
                "a refused file changed the options: " + error);
   }
   return 0;

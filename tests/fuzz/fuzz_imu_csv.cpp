@@ -56,20 +56,25 @@ void check_counters(const ImuCsvFile& f) {
 
 void whole_file(std::string_view text, ahrs::fuzz::MemFile& in, ahrs::fuzz::MemFile& out) {
   in.set(text);
-  ImuCsvFile first;
-  std::string error;
-  if (!ahrs::eval::read_imu_csv(in.path(), first, error).ok()) {
-    FUZZ_CHECK(!error.empty(), "an error without a message");
+  ahrs::host::Expected<ImuCsvFile> read = ahrs::eval::read_imu_csv(in.path());
+  if (!read) {
+    FUZZ_CHECK(!read.message().empty(), "an error without a message");
     return;
   }
+  const ImuCsvFile& first = *read;
   check_counters(first);
   ahrs::eval::ImuCsvWriter w;
-  FUZZ_CHECK(w.open(out.path(), first.has_mag).ok(), w.error());
-  for (const ImuCsvRow& r : first.rows) FUZZ_CHECK(w.write(r).ok(), w.error());
-  FUZZ_CHECK(w.close().ok(), w.error());
-  ImuCsvFile second;
-  FUZZ_CHECK(ahrs::eval::read_imu_csv(out.path(), second, error).ok(),
-             "the writer's file does not read back: " + error);
+  const ahrs::host::Expected<void> opened = w.open(out.path(), first.has_mag);
+  FUZZ_CHECK(opened.ok(), opened.message());
+  for (const ImuCsvRow& r : first.rows) {
+    const ahrs::host::Expected<void> wrote = w.write(r);
+    FUZZ_CHECK(wrote.ok(), wrote.message());
+  }
+  const ahrs::host::Expected<void> closed = w.close();
+  FUZZ_CHECK(closed.ok(), closed.message());
+  const ahrs::host::Expected<ImuCsvFile> again = ahrs::eval::read_imu_csv(out.path());
+  FUZZ_CHECK(again.ok(), "the writer's file does not read back: " + again.message());
+  const ImuCsvFile& second = *again;
   FUZZ_CHECK(second.has_mag == first.has_mag, "has_mag changed");
   FUZZ_CHECK(second.rows.size() == first.rows.size(), "row count changed");
   for (std::size_t i = 0; i < first.rows.size(); ++i) {
@@ -84,9 +89,10 @@ void one_field(std::string_view data, ahrs::fuzz::MemFile& in) {
   std::string field(data.substr(0, data.find_first_of(",\n\r")));
   if (field.find('\0') != std::string::npos) return;  // strtod would stop there
   in.set("t,ax,ay,az,gx,gy,gz\n0,0,0,0,0,0," + field + "\n");
-  ImuCsvFile f;
-  std::string error;
-  const bool ok = ahrs::eval::read_imu_csv(in.path(), f, error).ok();
+  const ahrs::host::Expected<ImuCsvFile> read = ahrs::eval::read_imu_csv(in.path());
+  const bool ok = read.ok();
+  const ImuCsvFile f = ok ? *read : ImuCsvFile{};
+  const std::string error = ok ? std::string() : read.message();
   // The reference: strtod in the C locale over the field without surrounding blanks.
   std::string_view t = field;
   while (!t.empty() && (t.front() == ' ' || t.front() == '\t')) t.remove_prefix(1);

@@ -70,15 +70,15 @@ struct Replay {
 
 Replay replay(const std::string& path, std::size_t file_size) {
   Replay r;
-  std::string error;
-  const std::unique_ptr<ahrs::io::FrameSource> src =
-      ahrs::io::open_log_source(path, ahrs::io::LogOptions{}, error);
-  if (src == nullptr) return r;
+  ahrs::host::Expected<std::unique_ptr<ahrs::io::FrameSource>> opened =
+      ahrs::io::open_log_source(path, ahrs::io::LogOptions{});
+  if (!opened) return r;
+  const std::unique_ptr<ahrs::io::FrameSource> src = std::move(*opened);
   r.kind = src->kind();
   Collector c;
   // Every poll consumes at least one line or block; more polls than bytes (+ slack) is a hang.
   for (std::size_t polls = 0; polls < file_size + 16; ++polls) {
-    const ahrs::Status s = src->poll(c, 0);
+    const ahrs::host::Expected<void> s = src->poll(c, 0);
     if (s.code() == ahrs::StatusCode::kOutOfRange) {
       r.complete = true;
       r.events = std::move(c.events);
@@ -91,21 +91,21 @@ Replay replay(const std::string& path, std::size_t file_size) {
   return r;
 }
 
+void check_ok(const ahrs::host::Expected<void>& r) { FUZZ_CHECK(r.ok(), r.message()); }
+
 std::string rewrite_raw(const std::vector<Event>& events, const std::string& path) {
   ahrs::io::RawLogWriter w;
-  FUZZ_CHECK(w.open(path, "source=fuzz").ok(), w.error_text());
+  check_ok(w.open(path, "source=fuzz"));
   for (const Event& e : events) {
     if (e.kind == Event::Kind::kBytes) {
-      FUZZ_CHECK(w.write(e.t_us, std::span<const char>(e.bytes.data(), e.bytes.size())).ok(),
-                 w.error_text());
+      check_ok(w.write(e.t_us, std::span<const char>(e.bytes.data(), e.bytes.size())));
     } else {
       FUZZ_CHECK(e.kind == Event::Kind::kLink && !e.up && e.bytes.starts_with(kRecorded),
                  "a raw log delivered an unexpected event: " + e.bytes);
-      FUZZ_CHECK(w.write_link_down(e.t_us, std::string_view(e.bytes).substr(kRecorded.size())).ok(),
-                 w.error_text());
+      check_ok(w.write_link_down(e.t_us, std::string_view(e.bytes).substr(kRecorded.size())));
     }
   }
-  FUZZ_CHECK(w.flush().ok(), w.error_text());
+  check_ok(w.flush());
   w.close();
   return path;
 }

@@ -5,8 +5,6 @@
 // it configures are built and evaluated at a few times (start, middle, past the end), and the
 // nominal calibration text is made: none of that may crash or trip a sanitizer (a value the
 // loader lets through must be one the simulator can take). A refusal carries a message.
-// Written against today's API (load_scenario_file on a path); only the call changes when the
-// loader's signature does.
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -21,9 +19,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static ahrs::fuzz::MemFile file("fuzz-scenario");
   file.set(ahrs::fuzz::as_text(data, size));
   ahrs::board::SimOptions opt;
-  std::string error;
-  if (!ahrs::board::load_scenario_file(file.path(), opt, error).ok()) {
-    FUZZ_CHECK(!error.empty(), "a refusal without a message");
+  const ahrs::host::Expected<void> loaded = ahrs::board::load_scenario_file(file.path(), opt);
+  if (!loaded) {
+    FUZZ_CHECK(!loaded.message().empty(), "a refusal without a message");
     return 0;
   }
   const ahrs::sim::Scenario scenario(opt.scenario);

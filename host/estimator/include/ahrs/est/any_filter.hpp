@@ -83,10 +83,10 @@ class AnyFilter {
   static std::optional<AnyFilter> make_at(std::string_view name, const FilterConfig& cfg,
                                           std::index_sequence<I...>) {
     std::optional<AnyFilter> out;
-    ((name == std::variant_alternative_t<I, Variant>::kName
-          ? (out = AnyFilter(Variant(std::in_place_index<I>, cfg)), true)
-          : false) ||
-     ...);
+    (void)((name == std::variant_alternative_t<I, Variant>::kName
+                ? (out = AnyFilter(Variant(std::in_place_index<I>, cfg)), true)
+                : false) ||
+           ...);
     return out;
   }
   Variant v_;
