@@ -56,7 +56,9 @@ TEST(Options, KeysAndFlagsAreUniqueAndDefaultsInRange) {
   RunOptions defaults;
   for (const RunOption& o : run_option_table()) {
     EXPECT_TRUE(keys.insert(o.key()).second) << o.key();
-    if (!o.flag.empty()) EXPECT_TRUE(flags.insert(std::string(o.flag)).second) << o.flag;
+    if (!o.flag.empty()) {
+      EXPECT_TRUE(flags.insert(std::string(o.flag)).second) << o.flag;
+    }
     EXPECT_FALSE(o.help.empty()) << o.key();
     if (const auto* d = std::get_if<OptionRef<double>>(&o.binding)) {
       const double v = (*d)(defaults) / o.scale;
