@@ -2,18 +2,13 @@
 #include "ahrs/io/candump_log.hpp"
 
 #include "ahrs/io/raw_log.hpp"
+#include "hex.hpp"
 
 namespace ahrs::io {
 namespace {
 
-constexpr char kHex[] = "0123456789ABCDEF";
-
-int hex_value(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  return -1;
-}
+using detail::hex_value;
+using detail::kHexDigits;
 
 bool parse_hex(std::string_view s, std::uint32_t& v) {
   v = 0;
@@ -27,7 +22,7 @@ bool parse_hex(std::string_view s, std::uint32_t& v) {
 }
 
 void put_hex(std::uint32_t v, int digits, std::string& out) {
-  for (int k = digits - 1; k >= 0; --k) out.push_back(kHex[(v >> (4 * k)) & 0xF]);
+  for (int k = digits - 1; k >= 0; --k) out.push_back(kHexDigits[(v >> (4 * k)) & 0xF]);
 }
 
 }  // namespace
@@ -130,8 +125,7 @@ void format_candump_line(std::int64_t t_us, std::string_view interface, const ha
     const std::size_t n = frame.dlc > 8 ? 8 : frame.dlc;
     for (std::size_t i = 0; i < n; ++i) {
       const auto b = static_cast<unsigned>(frame.data[i]);
-      out.push_back(kHex[b >> 4]);
-      out.push_back(kHex[b & 0xF]);
+      detail::append_hex_byte(out, static_cast<std::uint8_t>(b));
     }
   }
   out.push_back('\n');

@@ -5,19 +5,10 @@
 #include <charconv>
 #include <cstring>
 
+#include "hex.hpp"
+
 namespace ahrs::io {
-namespace {
-
-constexpr char kHex[] = "0123456789ABCDEF";
-
-int hex_value(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  return -1;
-}
-
-}  // namespace
+using detail::hex_value;
 
 void escape_bytes(std::span<const char> bytes, std::string& out) {
   for (const char ch : bytes) {
@@ -34,8 +25,7 @@ void escape_bytes(std::span<const char> bytes, std::string& out) {
       out += "\\t";
     } else {
       out += "\\x";
-      out.push_back(kHex[b >> 4]);
-      out.push_back(kHex[b & 0xF]);
+      detail::append_hex_byte(out, static_cast<std::uint8_t>(b));
     }
   }
 }
