@@ -28,32 +28,19 @@ struct EstimateOptions {
   bool quiet = false;
 };
 
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::fprintf(stderr, "ahrs estimate: error: %s\n", message.c_str());
-  throw CLI::RuntimeError(code);
-}
+constexpr Failure fail{"estimate"};
 
-/// The valid --filter names, for messages and help.
-std::string filter_list() {
-  std::string names;
-  for (std::string_view n : eval::filter_names()) {
-    names += names.empty() ? "" : ", ";
-    names += n;
-  }
-  return names;
-}
-
-/// Reads every row; false (after `on_error`) when the input turns out bad.
+/// Reads every row into `on_row`; a bad input removes the half-written output and fails (1).
 template <typename OnRow>
 void read_rows(eval::ImuCsvReader& reader, eval::AttitudeCsvWriter& writer, const std::string& out,
                OnRow&& on_row) {
   eval::ImuCsvRow row;
   while (true) {
-    Result<bool> got = reader.next(row);
+    host::Expected<bool> got = reader.next(row);
     if (!got) {
       (void)writer.close();
       if (out != "-") std::remove(out.c_str());  // no half-written output for a bad input
-      fail(1, reader.error());
+      fail(1, got.error());
     }
     if (!*got) return;
     on_row(row);
@@ -81,18 +68,15 @@ void run_estimate(const EstimateOptions& o) {
   }
   est::FilterConfig cfg;
   cfg.declination_rad = o.declination_deg * std::numbers::pi / 180.0;
-  const auto names = eval::filter_names();
-  if (std::find(names.begin(), names.end(), o.filter) == names.end()) {
-    fail(2, "--filter: unknown filter '" + o.filter + "' (valid: " + filter_list() + ")");
-  }
+  require_filter_name(fail, "--filter", o.filter, FilterSet::kWithOffline);
 
   eval::ImuCsvReader reader;
-  if (!reader.open(o.imu_csv).ok()) fail(1, reader.error());
+  if (auto s = reader.open(o.imu_csv); !s) fail(1, s.error());
   // Open the output only once the input header is good, so a bad input leaves no file behind.
   eval::AttitudeCsvWriter writer;
-  if (!writer.open(o.out).ok()) fail(3, writer.error());
+  if (auto s = writer.open(o.out); !s) fail(3, s.error());
   const auto write = [&](const eval::AttitudeRow& r) {
-    if (!writer.write(r).ok()) fail(3, writer.error());
+    if (auto s = writer.write(r); !s) fail(3, s.error());
   };
 
   if (eval::is_offline(o.filter)) {
@@ -101,13 +85,13 @@ void run_estimate(const EstimateOptions& o) {
     read_rows(reader, writer, o.out, [&](const eval::ImuCsvRow& row) { runner.add(row); });
     runner.finish();
     for (std::size_t i = 0; i < runner.rows(); ++i) write(runner.row(i));
-    if (!writer.close().ok()) fail(3, writer.error());
+    if (auto s = writer.close(); !s) fail(3, s.error());
     print_summary(o, reader, runner.stats(), runner.counters());
     return;
   }
   eval::FilterRunner runner(*est::AnyFilter::make(o.filter, cfg), frame);
   read_rows(reader, writer, o.out, [&](const eval::ImuCsvRow& row) { write(runner.step(row)); });
-  if (!writer.close().ok()) fail(3, writer.error());
+  if (auto s = writer.close(); !s) fail(3, s.error());
   print_summary(o, reader, runner.stats(), runner.filter().counters());
 }
 

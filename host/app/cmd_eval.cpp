@@ -23,13 +23,7 @@ struct EvalOptions {
   unsigned jobs = 2;
 };
 
-/// scores[trial][filter], in the order of the trial paths and of the filters.
-using ScoreTable = std::vector<std::vector<eval::TrialScore>>;
-
-[[noreturn]] void fail(int code, const std::string& message) {
-  std::fprintf(stderr, "ahrs eval: error: %s\n", message.c_str());
-  throw CLI::RuntimeError(code);
-}
+constexpr Failure fail{"eval"};
 
 std::string triple(const eval::RmseDeg& r) {
   char buf[64];
@@ -37,60 +31,55 @@ std::string triple(const eval::RmseDeg& r) {
   return buf;
 }
 
-/// The filters to score: the requested ones in order, without repeats; "all" (and none) means
-/// every name of eval::filter_names().
-std::vector<std::string> chosen_filters(const std::vector<std::string>& requested) {
+// The filters to score, each once, in the order given; "all" or none given: every name of
+// eval::filter_names() (the offline smoother included).
+std::vector<std::string> selected_filters(const std::vector<std::string>& given) {
+  constexpr std::string_view kAll[] = {"all"};
   const auto all = eval::filter_names();
-  std::vector<std::string> out;
-  const auto add = [&](std::string_view n) {
-    if (std::find(out.begin(), out.end(), n) == out.end()) out.emplace_back(n);
+  std::vector<std::string> filters;
+  auto add = [&](std::string_view f) {
+    if (std::find(filters.begin(), filters.end(), f) == filters.end()) filters.emplace_back(f);
   };
-  for (const std::string& f : requested) {
-    if (f == "all") {
-      for (std::string_view n : all) add(n);
-    } else if (std::find(all.begin(), all.end(), f) != all.end()) {
+  for (const std::string& f : given) {
+    require_filter_name(fail, "--filter", f, FilterSet::kWithOffline, kAll);
+    if (f != "all") {
       add(f);
-    } else {
-      std::string valid = "all";
-      for (std::string_view n : all) valid += ", " + std::string(n);
-      fail(2, "--filter: unknown filter '" + f + "' (valid: " + valid + ")");
+      continue;
     }
-  }
-  if (out.empty()) {
     for (std::string_view n : all) add(n);
   }
-  return out;
-}
-
-/// Loads trial `path` once and scores every filter over it; "" or the error.
-std::string score_one_trial(const std::string& path, const std::vector<std::string>& filters,
-                            std::vector<eval::TrialScore>& scores, std::size_t& rows) {
-  eval::BroadTrial trial;
-  std::string err;
-  if (!eval::load_broad_trial(path, trial, err).ok()) return err;
-  for (const std::string& f : filters) {
-    eval::TrialScore s;
-    if (!eval::score_trial(trial, f, est::FilterConfig{}, s).ok()) return "filter " + f + " failed";
-    scores.push_back(s);
+  if (filters.empty()) {
+    for (std::string_view n : all) add(n);
   }
-  rows = trial.data.rows.size();
-  return {};
+  return filters;
 }
 
-/// Scores every trial with `jobs` worker threads (each loads a trial once).
-ScoreTable score_all(const std::vector<std::string>& paths, const std::vector<std::string>& filters,
-                     unsigned jobs) {
+// scores[trial][filter]: `jobs` workers each load a trial once and run every filter over it.
+using ScoreTable = std::vector<std::vector<eval::TrialScore>>;
+ScoreTable score_trials(const std::vector<std::string>& paths,
+                        const std::vector<std::string>& filters, unsigned jobs) {
   ScoreTable scores(paths.size());
   std::vector<std::string> errors(paths.size());
   std::atomic<std::size_t> next{0};
   std::mutex log_mutex;
   auto worker = [&] {
     for (std::size_t i = next.fetch_add(1); i < paths.size(); i = next.fetch_add(1)) {
-      std::size_t rows = 0;
-      errors[i] = score_one_trial(paths[i], filters, scores[i], rows);
-      if (!errors[i].empty()) continue;
-      const std::lock_guard<std::mutex> lock(log_mutex);
-      std::fprintf(stderr, "ahrs eval: %s done (%zu rows)\n", scores[i][0].trial.c_str(), rows);
+      auto trial = eval::load_broad_trial(paths[i]);
+      if (!trial) {
+        errors[i] = trial.message();
+        continue;
+      }
+      for (const std::string& f : filters) {
+        auto s = eval::score_trial(*trial, f, est::FilterConfig{});
+        if (!s) {
+          errors[i] = "filter " + f + " failed: " + s.message();
+          break;
+        }
+        scores[i].push_back(*s);
+      }
+      std::lock_guard<std::mutex> lock(log_mutex);
+      std::fprintf(stderr, "ahrs eval: %s done (%zu rows)\n", trial->name.c_str(),
+                   trial->data.rows.size());
     }
   };
   std::vector<std::thread> threads;
@@ -104,8 +93,8 @@ ScoreTable score_all(const std::vector<std::string>& paths, const std::vector<st
   return scores;
 }
 
-/// Plain mean over the trials of each filter's column.
-std::vector<eval::RmseDeg> column_means(const ScoreTable& scores, std::size_t n_filters) {
+// The mean over the trials, one per filter.
+std::vector<eval::RmseDeg> filter_means(const ScoreTable& scores, std::size_t n_filters) {
   std::vector<eval::RmseDeg> means;
   for (std::size_t k = 0; k < n_filters; ++k) {
     std::vector<eval::TrialScore> col;
@@ -115,6 +104,7 @@ std::vector<eval::RmseDeg> column_means(const ScoreTable& scores, std::size_t n_
   return means;
 }
 
+// The table on stdout: a row per trial and the means.
 void print_table(const EvalOptions& o, const std::vector<std::string>& filters,
                  const ScoreTable& scores, const std::vector<eval::RmseDeg>& means) {
   std::printf("BROAD evaluation: %zu trials in %s\n", scores.size(), o.broad_dir.c_str());
@@ -123,7 +113,7 @@ void print_table(const EvalOptions& o, const std::vector<std::string>& filters,
   for (const std::string& f : filters) std::printf("  %-22s", f.c_str());
   std::printf("\n");
   for (const auto& row : scores) {
-    std::printf("%-44s", row[0].trial.c_str());
+    std::printf("%-44s", row.empty() ? "?" : row[0].trial.c_str());
     for (const eval::TrialScore& s : row) std::printf("  %-22s", triple(s.rmse).c_str());
     std::printf("\n");
   }
@@ -134,6 +124,7 @@ void print_table(const EvalOptions& o, const std::vector<std::string>& filters,
   std::printf("\n");
 }
 
+// The published figures and notes, after the table.
 void print_notes(const ScoreTable& scores) {
   std::printf("\npublished filters, mean over the same ten trials (BROAD README):\n");
   for (const eval::PublishedResult& p : eval::published_results()) {
@@ -152,8 +143,9 @@ void print_notes(const ScoreTable& scores) {
   std::printf("\nBROAD: Laidig, Caruso, Cereatti, Seel, Data 6(7):72, 2021, CC BY 4.0\n");
 }
 
-void write_csv(const std::string& path, const std::vector<std::string>& filters,
-               const ScoreTable& scores, const std::vector<eval::RmseDeg>& means) {
+// --csv: a row per filter and trial, a mean row per filter, the published means.
+void write_scores_csv(const std::string& path, const std::vector<std::string>& filters,
+                      const ScoreTable& scores, const std::vector<eval::RmseDeg>& means) {
   std::FILE* f = std::fopen(path.c_str(), "w");
   if (f == nullptr) fail(3, path + ": cannot create");
   std::fprintf(f,
@@ -177,15 +169,14 @@ void write_csv(const std::string& path, const std::vector<std::string>& filters,
 }
 
 void run_eval(const EvalOptions& o) {
-  const std::vector<std::string> filters = chosen_filters(o.filters);
-  std::vector<std::string> paths;
-  std::string error;
-  if (!eval::list_broad_trials(o.broad_dir, paths, error).ok()) fail(1, error);
-  const ScoreTable scores = score_all(paths, filters, o.jobs);
-  const std::vector<eval::RmseDeg> means = column_means(scores, filters.size());
+  const std::vector<std::string> filters = selected_filters(o.filters);
+  auto paths = eval::list_broad_trials(o.broad_dir);
+  if (!paths) fail(1, paths.error());
+  const ScoreTable scores = score_trials(*paths, filters, o.jobs);
+  const std::vector<eval::RmseDeg> means = filter_means(scores, filters.size());
   print_table(o, filters, scores, means);
   print_notes(scores);
-  if (!o.csv.empty()) write_csv(o.csv, filters, scores, means);
+  if (!o.csv.empty()) write_scores_csv(o.csv, filters, scores, means);
 }
 
 }  // namespace

@@ -29,16 +29,15 @@ bool ends_with(std::string_view s, std::string_view suffix) {
 
 std::span<const PublishedResult> published_results() { return kPublished; }
 
-Status list_broad_trials(const std::string& dir, std::vector<std::string>& paths,
-                         std::string& error) {
+host::Expected<std::vector<std::string>> list_broad_trials(const std::string& dir) {
   namespace fs = std::filesystem;
-  paths.clear();
   std::error_code ec;
   fs::directory_iterator it(dir, ec);
   if (ec) {
-    error = dir + ": cannot read directory: " + ec.message();
-    return StatusCode::kNotFound;
+    return host::Error::at(StatusCode::kNotFound, dir, 0, "",
+                           "cannot read directory: " + ec.message());
   }
+  std::vector<std::string> paths;
   for (const fs::directory_entry& e : it) {
     const std::string name = e.path().filename().string();
     if (e.is_regular_file(ec) && (ends_with(name, ".csv.gz") || ends_with(name, ".csv"))) {
@@ -47,13 +46,13 @@ Status list_broad_trials(const std::string& dir, std::vector<std::string>& paths
   }
   std::sort(paths.begin(), paths.end());
   if (paths.empty()) {
-    error = dir + ": no trial files (*.csv.gz, *.csv)";
-    return StatusCode::kNotFound;
+    return host::Error::at(StatusCode::kNotFound, dir, 0, "", "no trial files (*.csv.gz, *.csv)");
   }
-  return Status::Ok();
+  return paths;
 }
 
-Status load_broad_trial(const std::string& path, BroadTrial& out, std::string& error) {
+host::Expected<BroadTrial> load_broad_trial(const std::string& path) {
+  BroadTrial out;
   out.path = path;
   std::string name = std::filesystem::path(path).filename().string();
   for (std::string_view suffix : {".csv.gz", ".csv"}) {
@@ -63,7 +62,10 @@ Status load_broad_trial(const std::string& path, BroadTrial& out, std::string& e
     }
   }
   out.name = name;
-  return read_imu_csv(path, out.data, error, {"qw", "qx", "qy", "qz", "valid"});
+  auto data = read_imu_csv(path, {"qw", "qx", "qy", "qz", "valid"});
+  if (!data) return data.error();
+  out.data = std::move(*data);
+  return out;
 }
 
 namespace {
@@ -93,9 +95,9 @@ void score_rows(const BroadTrial& trial, RowOf&& row_of, TrialScore& out) {
 
 }  // namespace
 
-Status score_trial(const BroadTrial& trial, std::string_view filter_name,
-                   const est::FilterConfig& cfg, TrialScore& out) {
-  out = {};
+host::Expected<TrialScore> score_trial(const BroadTrial& trial, std::string_view filter_name,
+                                       const est::FilterConfig& cfg) {
+  TrialScore out;
   out.trial = trial.name;
   out.filter = std::string(filter_name);
   if (is_offline(filter_name)) {
@@ -104,15 +106,18 @@ Status score_trial(const BroadTrial& trial, std::string_view filter_name,
     runner.finish();
     score_rows(
         trial, [&](std::size_t i) -> const AttitudeRow& { return runner.row(i); }, out);
-    return Status::Ok();
+    return out;
   }
   std::optional<est::AnyFilter> filter = est::AnyFilter::make(filter_name, cfg);
-  if (!filter) return StatusCode::kNotFound;
+  if (!filter) {
+    return host::Error{StatusCode::kNotFound,
+                       host::unknown_name_message("filter", filter_name, filter_names())};
+  }
   FilterRunner runner(std::move(*filter), NavFrame::kEnu);
   score_rows(
       trial, [&](std::size_t i) -> const AttitudeRow& { return runner.step(trial.data.rows[i]); },
       out);
-  return Status::Ok();
+  return out;
 }
 
 RmseDeg mean_rmse(std::span<const TrialScore> scores) {

@@ -26,14 +26,11 @@ namespace {
 
 const eval::BroadTrial& trial() {
   static const eval::BroadTrial t = [] {
-    eval::BroadTrial tr;
-    std::string error;
     const std::string dir = std::string(AHRS_SOURCE_DIR) + "/../shared/data/broad";
-    std::vector<std::string> paths;
-    if (eval::list_broad_trials(dir, paths, error).ok()) {
-      (void)eval::load_broad_trial(paths.front(), tr, error);
-    }
-    return tr;
+    const auto paths = eval::list_broad_trials(dir);
+    if (!paths) return eval::BroadTrial{};
+    auto tr = eval::load_broad_trial(paths->front());
+    return tr ? std::move(*tr) : eval::BroadTrial{};
   }();
   return t;
 }

@@ -83,14 +83,15 @@ TEST_P(BroadReplay, MatchesCommittedOutput) {
   if (!fs::exists(trial_path())) {
     GTEST_SKIP() << "BROAD data not present at " << trial_path();
   }
-  BroadTrial trial;
-  std::string error;
-  ASSERT_TRUE(load_broad_trial(trial_path().string(), trial, error).ok()) << error;
+  host::Expected<BroadTrial> loaded = load_broad_trial(trial_path().string());
+  ASSERT_TRUE(loaded.ok()) << loaded.message();
+  const BroadTrial& trial = *loaded;
 
   // Recompute: the filter over the whole trial, ENU, keep every kEvery-th row.
   const std::vector<ReplayRow> now = replay(trial, filter);
-  TrialScore score;
-  ASSERT_TRUE(score_trial(trial, filter, est::FilterConfig{}, score).ok());
+  host::Expected<TrialScore> scored = score_trial(trial, filter, est::FilterConfig{});
+  ASSERT_TRUE(scored.ok()) << scored.message();
+  const TrialScore& score = *scored;
 
   const fs::path committed = committed_path(filter);
   if (const char* update = std::getenv("AHRS_UPDATE_REPLAY"); update != nullptr && *update == '1') {
@@ -192,15 +193,15 @@ constexpr Bound kTrial01Bounds[] = {
 
 TEST(BroadReplayBounds, GivenTrial01_ThenEveryFilterIsWithinItsFixedBound) {
   if (!fs::exists(trial_path())) GTEST_SKIP() << "BROAD data not present at " << trial_path();
-  BroadTrial trial;
-  std::string error;
-  ASSERT_TRUE(load_broad_trial(trial_path().string(), trial, error).ok()) << error;
+  host::Expected<BroadTrial> loaded = load_broad_trial(trial_path().string());
+  ASSERT_TRUE(loaded.ok()) << loaded.message();
+  const BroadTrial& trial = *loaded;
   for (const Bound& b : kTrial01Bounds) {
-    TrialScore s;
-    ASSERT_TRUE(score_trial(trial, b.filter, est::FilterConfig{}, s).ok()) << b.filter;
-    EXPECT_LT(s.rmse.total, b.total) << b.filter;
-    EXPECT_LT(s.rmse.heading, b.heading) << b.filter;
-    EXPECT_LT(s.rmse.inclination, b.inclination) << b.filter;
+    host::Expected<TrialScore> s = score_trial(trial, b.filter, est::FilterConfig{});
+    ASSERT_TRUE(s.ok()) << b.filter << ": " << s.message();
+    EXPECT_LT(s->rmse.total, b.total) << b.filter;
+    EXPECT_LT(s->rmse.heading, b.heading) << b.filter;
+    EXPECT_LT(s->rmse.inclination, b.inclination) << b.filter;
   }
 }
 

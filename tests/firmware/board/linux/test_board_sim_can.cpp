@@ -83,8 +83,8 @@ TEST(BoardSimCan, OnlyTheCommandRequestIdReachesTheApp) {
   o.can_base_id = 0x140;
   o.duration_s = 1.5;
   board::BoardSim sim(o);
-  std::string error;
-  ASSERT_TRUE(sim.setup(error).ok()) << error;
+  auto set_up = sim.setup();
+  ASSERT_TRUE(set_up.ok()) << set_up.message();
   const volatile std::sig_atomic_t stop = 0;
   board::SimReport rep;
   std::thread run([&] { rep = sim.run(stop); });
