@@ -14,61 +14,23 @@
 #include <string>
 #include <vector>
 
+#include "ahrs/est/filter_params.hpp"
 #include "broad_data.hpp"
 
 using namespace ahrs::est;
 
 namespace {
 
+/// Sets the FilterConfig field of file key `k` (ahrs/est/filter_params.hpp: the same names and
+/// units as [filter.params]); false for an unknown key.
 bool set_param(FilterConfig& c, const std::string& k, double v) {
-#define P(name)     \
-  if (k == #name) { \
-    c.name = v;     \
-    return true;    \
-  }
-  P(gyro_noise_radps_rthz);
-  P(paper_roll_pitch_std_rad);
-  P(paper_yaw_std_rad);
-  P(gyro_bias_rw_radps2_rthz);
-  P(gyro_bias_init_std_radps);
-  P(accel_std_mps2);
-  P(mag_heading_std_rad);
-  P(mag_delay_tau_s);
-  P(mag_heading_rest_std_rad);
-  P(smooth_mag_heading_std_rad);
-  P(accel_reject_mps2);
-  P(gate_sigma);
-  P(mag_norm_tol);
-  P(mag_dip_tol_rad);
-  P(mag_reject_timeout_s);
-  P(mag_new_turn_rad);
-  P(mag_min_clean_s);
-  P(mag_ref_tau_s);
-  P(update_period_s);
-  P(rest_gyro_th_radps);
-  P(rest_accel_th_mps2);
-  P(rest_min_time_s);
-  P(rest_bias_std_radps);
-  P(accel_lp_tau_s);
-  P(gyro_scale_noise);
-  P(rest_rate_th_radps);
-  P(mag_init_time_s);
-  P(rest_bias_reopen_std_radps);
-#undef P
-  if (k == "mag_enabled") {
-    c.mag_enabled = v != 0;
-    return true;
-  }
-  if (k == "bias_estimation") {
-    c.bias_estimation = v != 0;
-    return true;
-  }
-  if (k == "gyro_noise_learning") {
-    c.gyro_noise_learning = v != 0;
-    return true;
-  }
-  if (k == "rest_detection") {
-    c.rest_detection = v != 0;
+  for (const FilterParam& p : kFilterParams) {
+    if (p.key != k) continue;
+    if (p.number != nullptr) {
+      c.*p.number = v * p.scale;
+    } else {
+      c.*p.flag = v != 0;
+    }
     return true;
   }
   return false;
