@@ -17,9 +17,10 @@
 // CAN have their own counters. A status that does not fit its link's TX queue now is retried on
 // the next polls until the next status replaces it (then it counts as dropped).
 //
-// Receive side (the command channel of the board-control issue builds on it): poll() takes what
-// the UART received (AppHal::uart_rx) and what CAN FIFO 0 holds (the board's filter passes only
-// the command request ID, can_layout.hpp), and counts it; no command is interpreted yet.
+// Receive side: the command channel (docs/protocol.md, app_commands.cpp). poll() takes at most
+// 256 bytes the UART received (AppHal::uart_rx) and what CAN FIFO 0 holds (the board's filter
+// passes only the command request ID, can_layout.hpp), runs the commands they complete and
+// answers each on the link it came from. Settings changed by commands last until reset.
 //
 // Flash: store_calibration() is the only path to a flash erase, and the board calls it only on an
 // explicit command. The erase stalls the chip for up to 0.5 s; the sample timer is stopped for it,
