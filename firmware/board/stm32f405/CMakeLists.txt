@@ -10,6 +10,16 @@ set(AHRS_FW_SAMPLE_RATE_HZ 100 CACHE STRING "Sample rate of the image, 1..1000 H
 set(AHRS_FW_UART_FORM 0 CACHE STRING "UART frame form: 0 checked, 1 paper")
 set(AHRS_FW_CAN 1 CACHE STRING "1: send on CAN1 when a controller and bus answer at start-up")
 
+# The build id INFO reports (docs/protocol.md): the commit the tree was configured at, 8 hex
+# digits (0 outside a git checkout; reconfigure to refresh it).
+execute_process(COMMAND git -C ${PROJECT_SOURCE_DIR} rev-parse --short=8 HEAD
+                OUTPUT_VARIABLE _ahrs_rev OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET
+                RESULT_VARIABLE _ahrs_rev_rc)
+if(NOT _ahrs_rev_rc EQUAL 0 OR NOT _ahrs_rev MATCHES "^[0-9a-f]+$")
+  set(_ahrs_rev 0)
+endif()
+set(AHRS_FW_BUILD_ID 0x${_ahrs_rev}U)
+
 # The start-up code and the syscalls are sources of the image, not a library: syscalls.cpp's
 # _sbrk must be linked before libnosys' to forbid the heap.
 set(AHRS_FW_BOARD_SOURCES
@@ -44,7 +54,7 @@ function(ahrs_board_image name)
   target_compile_definitions(${name} PRIVATE AHRS_FW_BAUD=${IMG_BAUD}
                              AHRS_FW_SAMPLE_RATE_HZ=${IMG_RATE}
                              AHRS_FW_UART_FORM=${IMG_UART_FORM} AHRS_FW_CAN=${AHRS_FW_CAN}
-                             ${IMG_DEFINES})
+                             AHRS_FW_BUILD_ID=${AHRS_FW_BUILD_ID} ${IMG_DEFINES})
 endfunction()
 
 ahrs_board_image(ahrs-fw)

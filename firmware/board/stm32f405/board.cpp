@@ -178,6 +178,11 @@ fw::AppConfig Board::app_config() const {
   config.uart_form = settings_.uart_form;
   config.can_enabled = can_ok_;
   config.watchdog_resets = g_persistent.watchdog_resets;
+#ifdef AHRS_FW_BUILD_ID
+  config.build_id = AHRS_FW_BUILD_ID;
+#endif
+  // config.uid stays 0 for now: reading the UID at 0x1FFF7A10 needs a check first that QEMU 7.2's
+  // netduinoplus2, which runs this very image in the tests, maps that address (not done yet).
   return config;
 }
 

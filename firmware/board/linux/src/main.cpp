@@ -30,7 +30,9 @@ void print_report(const ahrs::board::SimReport& r) {
                "bytes %llu accepted, %llu sent, %llu lost on the line\n"
                "  can: frames_sent %u  sets_dropped %u  rx_commands %u  rx_foreign %u\n"
                "  status_sent %u  status_dropped %u  watchdog_kicks %u  watchdog_expiries %u\n"
-               "  calibration %s  spi_bytes %llu\n",
+               "  calibration %s  spi_bytes %llu  reboots %u\n"
+               "  commands: accepted %u  malformed %u  oversized %u  out_of_order %u  "
+               "replayed %u  refused %u  replies_dropped %u\n",
                r.stop_reason.c_str(), r.sim_time_s, r.wall_time_s,
                static_cast<unsigned long long>(r.ticks), c.samples, c.sample_overruns, c.spi_faults,
                c.railed_samples, c.uart_frames_sent, c.uart_frames_dropped, c.uart_write_errors,
@@ -39,7 +41,10 @@ void print_report(const ahrs::board::SimReport& r) {
                static_cast<unsigned long long>(r.uart_bytes_lost), c.can_frames_sent,
                c.can_sets_dropped, c.can_rx_commands, c.can_rx_foreign, c.status_sent,
                c.status_dropped, c.watchdog_kicks, r.watchdog_expiries,
-               ahrs::to_string(r.calibration), static_cast<unsigned long long>(r.spi_bytes));
+               ahrs::to_string(r.calibration), static_cast<unsigned long long>(r.spi_bytes),
+               r.reboots, c.commands.accepted, c.commands.malformed, c.commands.oversized,
+               c.commands.out_of_order, c.commands.replayed, c.commands.refused,
+               c.commands.replies_dropped);
 }
 
 }  // namespace
