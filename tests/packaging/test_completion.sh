@@ -38,7 +38,7 @@ help_options() {
     tr ',' '\n' | sort -u | tr '\n' ' '
 }
 
-expect "subcommands" "version run record replay estimate eval plot calibrate" ""
+expect "subcommands" "version run record replay estimate eval plot calibrate board" ""
 expect "subcommand prefix" "record replay" re
 expect "nested subcommands" "accel mag gyro show record" calibrate ""
 expect "every option of replay" "$(help_options replay)" replay -
