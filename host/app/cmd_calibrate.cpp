@@ -21,6 +21,7 @@
 #include "ahrs/cal/fits.hpp"
 #include "ahrs/calibration.hpp"
 #include "ahrs/calibration_record.hpp"
+#include "ahrs/host/output_file.hpp"
 #include "commands.hpp"
 
 namespace ahrs::app {
@@ -48,6 +49,10 @@ void add_input_options(CLI::App* cmd, InputOptions& o) {
 
 std::vector<RawSample> load_samples(const InputOptions& o) {
   if (o.codes.empty() && o.gpadc.empty()) fail(2, "give --codes FILE.csv or --gpadc CAPTURE");
+  // --base may be --out (the default): it is read whole before --out is replaced.
+  const host::FileUse files[] = {
+      {"--codes", o.codes, false}, {"--gpadc", o.gpadc, false}, {"--out", o.out, true}};
+  if (auto s = host::check_distinct_files(files); !s) fail(2, s.error());
   if (!o.codes.empty()) {
     auto r = cal::read_code_csv(std::filesystem::path(o.codes));
     if (!r) fail(1, r.error());
@@ -81,7 +86,7 @@ cal::CalibrationFile load_base(const InputOptions& o) {
 void save(const InputOptions& o, const cal::CalibrationFile& f) {
   // The result must load: the fixed-point step accepts it.
   if (auto h = cal::HostCalibration::from_file(f, o.out); !h) fail(1, h.error());
-  if (auto s = cal::save_calibration_file(o.out, f); !s) fail(1, s.error());
+  if (auto s = cal::save_calibration_file(o.out, f); !s) fail(3, s.error());
   std::printf("wrote %s\n", o.out.c_str());
 }
 
@@ -246,10 +251,12 @@ void run_record(const std::string& cal_path, const std::string& out) {
   std::array<std::byte, ahrs::kRecordSize> bytes{};
   auto n = ahrs::serialize(h->fixed(), bytes);
   if (!n) fail(1, std::string("serialize: ") + n.status().str());
-  std::ofstream f(out, std::ios::binary | std::ios::trunc);
-  if (!f) fail(1, out + ": cannot create");
-  f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(*n));
-  if (!f) fail(1, out + ": write failed");
+  const host::FileUse files[] = {{"--cal", cal_path, false}, {"--out", out, true}};
+  if (auto s = host::check_distinct_files(files); !s) fail(2, s.error());
+  host::OutputFile f;
+  if (auto s = f.open(out, host::WriteMode::kReplace); !s) fail(3, s.error());
+  if (auto s = f.write({reinterpret_cast<const char*>(bytes.data()), *n}); !s) fail(3, s.error());
+  if (auto s = f.commit(); !s) fail(3, s.error());
   std::printf("wrote %s (%zu bytes, CRC-32 0x%08X)%s\n", out.c_str(), *n,
               ahrs::make_record(h->fixed()).crc32,
               h->accel_correction() || h->mag_correction()

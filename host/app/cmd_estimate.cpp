@@ -3,7 +3,8 @@
 //   ahrs estimate --imu-csv IN.csv [--filter NAME] [--frame ned|enu] --out OUT.csv
 // Input format: ahrs/eval/imu_csv.hpp. Output columns: ahrs/eval/runner.hpp (AttitudeCsvWriter).
 // Exit codes: 0 ok; 1 bad or unreadable input file (message names FILE:LINE); 2 bad argument
-// value; 3 output cannot be written; CLI11's own codes (>100) for malformed command lines.
+// value, or an output that is the same file as the input; 3 output cannot be written (an existing
+// output file is then left as it was); CLI11's own codes (>100) for malformed command lines.
 #include <algorithm>
 #include <cstdio>
 #include <numbers>
@@ -14,6 +15,7 @@
 #include "ahrs/est/any_filter.hpp"
 #include "ahrs/eval/imu_csv.hpp"
 #include "ahrs/eval/runner.hpp"
+#include "ahrs/host/output_file.hpp"
 #include "commands.hpp"
 
 namespace ahrs::app {
@@ -30,16 +32,15 @@ struct EstimateOptions {
 
 constexpr Failure fail{"estimate"};
 
-/// Reads every row into `on_row`; a bad input removes the half-written output and fails (1).
+/// Reads every row into `on_row`; a bad input drops the output (an existing file of that name
+/// stays as it was) and fails (1).
 template <typename OnRow>
-void read_rows(eval::ImuCsvReader& reader, eval::AttitudeCsvWriter& writer, const std::string& out,
-               OnRow&& on_row) {
+void read_rows(eval::ImuCsvReader& reader, eval::AttitudeCsvWriter& writer, OnRow&& on_row) {
   eval::ImuCsvRow row;
   while (true) {
     host::Expected<bool> got = reader.next(row);
     if (!got) {
-      (void)writer.close();
-      if (out != "-") std::remove(out.c_str());  // no half-written output for a bad input
+      writer.abandon();
       fail(1, got.error());
     }
     if (!*got) return;
@@ -70,9 +71,11 @@ void run_estimate(const EstimateOptions& o) {
   cfg.declination_rad = o.declination_deg * std::numbers::pi / 180.0;
   require_filter_name(fail, "--filter", o.filter, FilterSet::kWithOffline);
 
+  const host::FileUse files[] = {{"--imu-csv", o.imu_csv, false}, {"--out", o.out, true}};
+  if (auto s = host::check_distinct_files(files); !s) fail(2, s.error());
   eval::ImuCsvReader reader;
   if (auto s = reader.open(o.imu_csv); !s) fail(1, s.error());
-  // Open the output only once the input header is good, so a bad input leaves no file behind.
+  // The output is written beside its target and renamed into place only when complete.
   eval::AttitudeCsvWriter writer;
   if (auto s = writer.open(o.out); !s) fail(3, s.error());
   const auto write = [&](const eval::AttitudeRow& r) {
@@ -82,7 +85,7 @@ void run_estimate(const EstimateOptions& o) {
   if (eval::is_offline(o.filter)) {
     // The smoother needs the whole file before its first output row.
     eval::SmootherRunner runner(cfg, frame);
-    read_rows(reader, writer, o.out, [&](const eval::ImuCsvRow& row) { runner.add(row); });
+    read_rows(reader, writer, [&](const eval::ImuCsvRow& row) { runner.add(row); });
     runner.finish();
     for (std::size_t i = 0; i < runner.rows(); ++i) write(runner.row(i));
     if (auto s = writer.close(); !s) fail(3, s.error());
@@ -90,7 +93,7 @@ void run_estimate(const EstimateOptions& o) {
     return;
   }
   eval::FilterRunner runner(*est::AnyFilter::make(o.filter, cfg), frame);
-  read_rows(reader, writer, o.out, [&](const eval::ImuCsvRow& row) { write(runner.step(row)); });
+  read_rows(reader, writer, [&](const eval::ImuCsvRow& row) { write(runner.step(row)); });
   if (auto s = writer.close(); !s) fail(3, s.error());
   print_summary(o, reader, runner.stats(), runner.filter().counters());
 }

@@ -11,6 +11,7 @@
 
 #include "ahrs/eval/broad.hpp"
 #include "ahrs/eval/runner.hpp"
+#include "ahrs/host/output_file.hpp"
 #include "commands.hpp"
 
 namespace ahrs::app {
@@ -143,35 +144,48 @@ void print_notes(const ScoreTable& scores) {
   std::printf("\nBROAD: Laidig, Caruso, Cereatti, Seel, Data 6(7):72, 2021, CC BY 4.0\n");
 }
 
-// --csv: a row per filter and trial, a mean row per filter, the published means.
+/// printf onto the end of `out`.
+template <typename... Args>
+void appendf(std::string& out, const char* fmt, Args... args) {
+  char buf[512];
+  const int n = std::snprintf(buf, sizeof buf, fmt, args...);
+  if (n > 0) out.append(buf, std::min<std::size_t>(static_cast<std::size_t>(n), sizeof buf - 1));
+}
+
+// --csv: a row per filter and trial, a mean row per filter, the published means. Written beside
+// the target and renamed into place (host::OutputFile): a failure leaves an old file as it was.
 void write_scores_csv(const std::string& path, const std::vector<std::string>& filters,
                       const ScoreTable& scores, const std::vector<eval::RmseDeg>& means) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) fail(3, path + ": cannot create");
-  std::fprintf(f,
-               "filter,trial,total_deg,heading_deg,inclination_deg,samples,valid_rows,"
-               "missing_estimates\n");
+  std::string text =
+      "filter,trial,total_deg,heading_deg,inclination_deg,samples,valid_rows,"
+      "missing_estimates\n";
   for (std::size_t k = 0; k < filters.size(); ++k) {
     for (const auto& row : scores) {
       const eval::TrialScore& s = row[k];
-      std::fprintf(f, "%s,%s,%.6f,%.6f,%.6f,%zu,%zu,%zu\n", s.filter.c_str(), s.trial.c_str(),
-                   s.rmse.total, s.rmse.heading, s.rmse.inclination, s.rmse.samples, s.valid_rows,
-                   s.missing_est);
+      appendf(text, "%s,%s,%.6f,%.6f,%.6f,%zu,%zu,%zu\n", s.filter.c_str(), s.trial.c_str(),
+              s.rmse.total, s.rmse.heading, s.rmse.inclination, s.rmse.samples, s.valid_rows,
+              s.missing_est);
     }
-    std::fprintf(f, "%s,mean,%.6f,%.6f,%.6f,%zu,,\n", filters[k].c_str(), means[k].total,
-                 means[k].heading, means[k].inclination, means[k].samples);
+    appendf(text, "%s,mean,%.6f,%.6f,%.6f,%zu,,\n", filters[k].c_str(), means[k].total,
+            means[k].heading, means[k].inclination, means[k].samples);
   }
   for (const eval::PublishedResult& p : eval::published_results()) {
-    std::fprintf(f, "%s (published),mean,%.2f,%.2f,%.2f,,,\n", std::string(p.filter).c_str(),
-                 p.mean.total, p.mean.heading, p.mean.inclination);
+    appendf(text, "%s (published),mean,%.2f,%.2f,%.2f,,,\n", std::string(p.filter).c_str(),
+            p.mean.total, p.mean.heading, p.mean.inclination);
   }
-  if (std::fclose(f) != 0) fail(3, path + ": write failed");
+  host::OutputFile f;
+  if (auto s = f.open(path, host::WriteMode::kReplace); !s) fail(3, s.error());
+  if (auto s = f.write(text); !s) fail(3, s.error());
+  if (auto s = f.commit(); !s) fail(3, s.error());
 }
 
 void run_eval(const EvalOptions& o) {
   const std::vector<std::string> filters = selected_filters(o.filters);
   auto paths = eval::list_broad_trials(o.broad_dir);
   if (!paths) fail(1, paths.error());
+  std::vector<host::FileUse> files = {{"--csv", o.csv, true}};
+  for (const auto& p : *paths) files.push_back({"the trial", std::string(p), false});
+  if (auto s = host::check_distinct_files(files); !s) fail(2, s.error());
   const ScoreTable scores = score_trials(*paths, filters, o.jobs);
   const std::vector<eval::RmseDeg> means = filter_means(scores, filters.size());
   print_table(o, filters, scores, means);

@@ -17,6 +17,7 @@
 #include "ahrs/est/filters.hpp"
 #include "ahrs/eval/imu_csv.hpp"
 #include "ahrs/eval/runner.hpp"
+#include "ahrs/host/output_file.hpp"
 #include "commands.hpp"
 
 extern char** environ;
@@ -89,6 +90,9 @@ void run_plot(const PlotOptions& o) {
   for (const std::string& f : filters)
     require_filter_name(fail, "--filter", f, FilterSet::kStreaming);
   const std::string script = find_script(o.script);
+  const host::FileUse files[] = {
+      {"--imu-csv", o.imu_csv, false}, {"--truth", o.truth, false}, {"--out", o.out, true}};
+  if (auto s = host::check_distinct_files(files); !s) fail(2, s.error());
 
   const auto data = eval::read_imu_csv(o.imu_csv);
   if (!data) fail(1, data.error());

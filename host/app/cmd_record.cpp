@@ -29,12 +29,13 @@ void add_record_command(CLI::App& app) {
     o.session.out_path.clear();
     o.session.udp_target.clear();
     auto live = io::live_session_config(o, /*calibration_optional=*/true);
-    if (!live) fail(o.serial.empty() && o.can.empty() ? 2 : 1, live.error());  // 2: no input
+    if (!live) fail(2, live.error());  // no input, no or a bad calibration file
     io::SessionConfig cfg = std::move(*live);
     // No estimation output while recording: the start-up null is not needed.
     cfg.pipeline.still_timeout_s = 1e-9;
     cfg.duration_s = fl.duration_s;
-    auto session = open_session(fail, cfg);
+    cfg.record_flag = "--to";
+    auto session = open_session(fail, cfg, fl, o);
     std::fprintf(stderr, "ahrs record: %s -> %s\n", session->source().describe().c_str(),
                  o.session.record_path.c_str());
     run_session(fail, *session, false);

@@ -47,19 +47,15 @@ void add_replay_command(CLI::App& app) {
     io::RunOptions o = merge_options(fail, fl);
     o.session.record_path.clear();
     auto replay = io::make_session_config(o, io::InputKind::kLog, state->file, false);
-    if (!replay) fail(1, replay.error());
+    if (!replay) fail(2, replay.error());  // no or a bad calibration file
     io::SessionConfig cfg = std::move(*replay);
     cfg.log.realtime = state->realtime;
     cfg.log.speed = state->speed;
     cfg.log.candump_interface = state->interface;
     cfg.line_buffered = state->realtime;
-    auto session = open_session(fail, cfg);
+    auto session = open_session(fail, cfg, fl, o);
     const bool progress = !state->no_progress && ::isatty(STDERR_FILENO) == 1;
-    run_session(fail, *session, progress);
-    if (session->pipeline().stats().samples == 0) {
-      fail(1, state->file + ": no sample frames found in this file (" +
-                  session->source().describe() + ")");
-    }
+    run_session(fail, *session, progress);  // no frames at all: an error, the output dropped
   });
 }
 

@@ -59,11 +59,11 @@ void add_run_command(CLI::App& app) {
                            ::isatty(STDOUT_FILENO) == 1;
     if (live_line) o.session.out_path.clear();
     auto live = io::live_session_config(o, /*calibration_optional=*/false);
-    if (!live) fail(o.serial.empty() && o.can.empty() ? 2 : 1, live.error());  // 2: no input
+    if (!live) fail(2, live.error());  // no input, no or a bad calibration file
     io::SessionConfig cfg = std::move(*live);
     cfg.duration_s = fl.duration_s;
     cfg.line_buffered = true;
-    auto session = open_session(fail, cfg);
+    auto session = open_session(fail, cfg, fl, o);
     std::fprintf(stderr, "ahrs run: reading %s\n", session->source().describe().c_str());
     auto line = std::make_shared<LiveLine>();
     if (live_line) session->set_callback([line](const io::AttitudeRecord& r) { line->show(r); });

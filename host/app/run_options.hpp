@@ -144,20 +144,31 @@ inline void install_stop_handlers() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
-/// Opens the session or fails (exit code 1).
-inline std::unique_ptr<io::Session> open_session(const Failure& fail,
-                                                 const io::SessionConfig& cfg) {
-  auto session = io::Session::open(cfg);
-  if (!session) fail(1, session.error());
+/// Opens the session or fails: exit code 2 for a bad configuration (an output that is the same
+/// file as an input or another output, a bad filter or UDP target), 1 for the input (no such
+/// device, an unreadable log), 3 for an output or the recording that cannot be created. The files
+/// the session does not open itself (--config,
+/// --calibration) are checked against its outputs.
+inline std::unique_ptr<io::Session> open_session(const Failure& fail, io::SessionConfig cfg,
+                                                 const RunFlags& f, const io::RunOptions& o) {
+  cfg.files.push_back({"--config", f.config});
+  cfg.files.push_back({"--calibration", o.calibration_file});
+  io::Session::OpenFailure what{};
+  auto session = io::Session::open(cfg, &what);
+  if (!session) {
+    using F = io::Session::OpenFailure;
+    fail(what == F::kConfig ? 2 : what == F::kOutput ? 3 : 1, session.error());
+  }
   return std::move(*session);
 }
 
-/// Runs a session to its end; prints the summary; exit code: 0 ok, 1 input failure.
+/// Runs a session to its end; prints the summary; exit code: 0 ok, 1 input failure (a read
+/// error, a truncated log, no frames), 3 an output or the recording could not be written.
 inline void run_session(const Failure& fail, io::Session& s, bool progress) {
   install_stop_handlers();
   const auto st = s.run(&g_stop, progress);
   std::fprintf(stderr, "%s\n", s.summary().c_str());
-  if (!st) fail(1, st.error());
+  if (!st) fail(s.output_failed() ? 3 : 1, st.error());
 }
 
 }  // namespace ahrs::app

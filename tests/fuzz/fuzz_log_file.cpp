@@ -106,7 +106,7 @@ std::string rewrite_raw(const std::vector<Event>& events, const std::string& pat
     }
   }
   FUZZ_CHECK(w.flush().ok(), w.error_text());
-  w.close();
+  (void)w.close();
   return path;
 }
 

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "ahrs/host/output_file.hpp"
 #include "ahrs/host/toml_reader.hpp"
 
 namespace ahrs::cal {
@@ -225,25 +226,11 @@ std::string to_toml(const CalibrationFile& f) {
 
 Expected<void> save_calibration_file(const std::filesystem::path& path,
                                      const CalibrationFile& file) {
-  const std::filesystem::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      return Error{StatusCode::kUnavailable,
-                   tmp.string() + ": cannot create: " +
-                       std::error_code(errno, std::generic_category()).message()};
-    }
-    out << to_toml(file);
-    out.flush();
-    if (!out) return Error{StatusCode::kUnavailable, tmp.string() + ": write failed"};
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    return Error{StatusCode::kUnavailable,
-                 path.string() + ": cannot rename " + tmp.string() + ": " + ec.message()};
-  }
-  return {};
+  // Written beside the target and renamed into place: a failure leaves the old file as it was.
+  host::OutputFile out;
+  if (auto s = out.open(path.string(), host::WriteMode::kReplace); !s) return s;
+  if (auto s = out.write(to_toml(file)); !s) return s;
+  return out.commit();
 }
 
 Expected<CalibrationInput> to_input(const CalibrationFile& f, std::string_view source_name) {

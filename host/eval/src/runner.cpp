@@ -157,7 +157,7 @@ const AttitudeRow& SmootherRunner::row(std::size_t i) {
 
 // ---------------------------------------------------------------------------------------------
 
-AttitudeCsvWriter::~AttitudeCsvWriter() { (void)close(); }
+AttitudeCsvWriter::~AttitudeCsvWriter() = default;
 
 const char* AttitudeCsvWriter::header() {
   return "t,qw,qx,qy,qz,roll,pitch,yaw,gyro_bias_x,gyro_bias_y,gyro_bias_z,attitude_std_deg,"
@@ -199,49 +199,20 @@ void AttitudeCsvWriter::format(const AttitudeRow& r, std::string& out) {
   }
 }
 
-host::Error AttitudeCsvWriter::write_failed() const {
-  const std::string why = std::string("write failed: ") + std::strerror(errno);
-  return host::Error::at(StatusCode::kUnavailable, is_stdout_ ? "stdout" : path_, 0, "", why);
-}
-
 host::Expected<void> AttitudeCsvWriter::open(const std::string& path) {
-  path_ = path;
-  if (path == "-") {
-    file_ = stdout;
-    is_stdout_ = true;
-  } else {
-    file_ = std::fopen(path.c_str(), "wb");
-    is_stdout_ = false;
-    if (file_ == nullptr) {
-      return host::Error::at(StatusCode::kUnavailable, path, 0, "",
-                             std::string("cannot create: ") + std::strerror(errno));
-    }
-    std::setvbuf(file_, nullptr, _IOFBF, 1 << 16);
-  }
+  if (auto s = file_.open(path, host::WriteMode::kReplace); !s) return s;
   line_ = header();
   line_ += '\n';
-  if (std::fwrite(line_.data(), 1, line_.size(), file_) != line_.size()) return write_failed();
-  return {};
+  return file_.write(line_);
 }
 
 host::Expected<void> AttitudeCsvWriter::write(const AttitudeRow& row) {
-  if (file_ == nullptr) {
-    return host::Error::at(StatusCode::kFailedPrecondition, path_, 0, "", "not open");
-  }
   line_.clear();
   format(row, line_);
   line_ += '\n';
-  if (std::fwrite(line_.data(), 1, line_.size(), file_) != line_.size()) return write_failed();
-  return {};
+  return file_.write(line_);
 }
 
-host::Expected<void> AttitudeCsvWriter::close() {
-  if (file_ == nullptr) return {};
-  bool ok = std::fflush(file_) == 0;
-  if (!is_stdout_) ok = (std::fclose(file_) == 0) && ok;
-  file_ = nullptr;
-  if (!ok) return write_failed();
-  return {};
-}
+host::Expected<void> AttitudeCsvWriter::close() { return file_.commit(); }
 
 }  // namespace ahrs::eval

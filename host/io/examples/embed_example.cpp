@@ -90,7 +90,11 @@ int main(int argc, char** argv) {
   }
   g_stop = 1;
   ahrs_thread.join();
-  session->finish();
+  const auto finished = session->finish();
   std::fprintf(stderr, "%s\n", session->summary().c_str());
+  if (!finished) {
+    std::fprintf(stderr, "embed_example: %s\n", finished.message().c_str());
+    return 1;
+  }
   return 0;
 }

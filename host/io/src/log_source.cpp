@@ -159,8 +159,16 @@ class LogSource final : public FrameSource {
   }
 
  private:
+  // A truncated or corrupt compressed log is an error, as in every command (docs/host.md):
+  // "LOG:LINE: read error after this line: unexpected end of file (...)".
   [[nodiscard]] host::Error read_error() const {
-    return host::Error{StatusCode::kDataLoss, path_ + ": read error"};
+    const std::string why = read_error_text_ + " (a truncated or corrupt compressed file)";
+    if (kind_ == SourceKind::kPlainBytes) {
+      return host::Error::at(StatusCode::kDataLoss, path_, 0, "",
+                             "read error after " + std::to_string(consumed_) + " bytes: " + why);
+    }
+    return host::Error::at(StatusCode::kDataLoss, path_, line_no_, "",
+                           "read error after this line: " + why);
   }
 
   // Appends the next block to the buffer. false on a read error.
@@ -173,7 +181,12 @@ class LogSource final : public FrameSource {
     }
     if (buf_.size() < end_ + kReadBlock) buf_.resize(end_ + kReadBlock);
     const int n = gzread(gz_, buf_.data() + end_, static_cast<unsigned>(kReadBlock));
-    if (n < 0) return false;
+    int errnum = Z_OK;
+    const char* msg = n <= 0 ? gzerror(gz_, &errnum) : nullptr;
+    if (n < 0 || (n == 0 && errnum != Z_OK && errnum != Z_STREAM_END)) {
+      read_error_text_ = msg != nullptr ? msg : "read error";  // "unexpected end of file"
+      return false;
+    }
     if (n == 0) eof_ = true;
     end_ += static_cast<std::size_t>(n);
     return true;
@@ -226,6 +239,7 @@ class LogSource final : public FrameSource {
   std::uint64_t line_no_ = 0;
   bool eof_ = false;
   bool read_failed_ = false;
+  std::string read_error_text_;
   RawLogLine raw_;
   CandumpRecord can_;
   bool paced_ = false;

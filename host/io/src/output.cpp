@@ -137,56 +137,30 @@ void BinaryFormat::append(const AttitudeRecord& r, std::uint32_t sequence, std::
 
 // ---------------------------------------------------------------------------------------------
 
-RecordWriter::~RecordWriter() { close(); }
+RecordWriter::~RecordWriter() = default;  // abandons: only close() commits
 
 host::Expected<void> RecordWriter::open(const std::string& path, OutputFormat format,
-                                        bool line_buffered) {
-  close();
-  path_ = path;
+                                        bool line_buffered, host::WriteMode mode) {
+  abandon();
   format_ = format;
   line_buffered_ = line_buffered;
   sequence_ = 0;
-  if (path == "-") {
-    f_ = stdout;
-    owned_ = false;
-  } else {
-    f_ = std::fopen(path.c_str(), "wb");
-    if (f_ == nullptr) {
-      return host::Error{StatusCode::kUnavailable,
-                         path + ": cannot create: " + std::strerror(errno)};
-    }
-    owned_ = true;
-  }
+  if (auto s = file_.open(path, mode); !s) return s;
   const std::string_view h = std::visit([](auto f) { return f.header(); }, format_);
-  if (!h.empty()) {
-    if (std::fwrite(h.data(), 1, h.size(), f_) != h.size()) {
-      return host::Error{StatusCode::kDataLoss, path_ + ": write failed: " + std::strerror(errno)};
-    }
-    if (line_buffered_) std::fflush(f_);
-  }
-  return {};
+  if (h.empty()) return {};
+  if (auto s = file_.write(h); !s) return s;
+  return line_buffered_ ? file_.flush() : host::Expected<void>{};
 }
 
 host::Expected<void> RecordWriter::write(const AttitudeRecord& r) {
-  if (f_ == nullptr) return host::Error{StatusCode::kFailedPrecondition, path_ + ": not open"};
   line_.clear();
   std::visit([&](auto f) { f.append(r, sequence_, line_); }, format_);
   ++sequence_;
-  if (std::fwrite(line_.data(), 1, line_.size(), f_) != line_.size() ||
-      (line_buffered_ && std::fflush(f_) != 0)) {
-    return host::Error{StatusCode::kDataLoss, (path_ == "-" ? std::string("stdout") : path_) +
-                                                  ": write failed: " + std::strerror(errno)};
-  }
-  return {};
+  if (auto s = file_.write(line_); !s) return s;
+  return line_buffered_ ? file_.flush() : host::Expected<void>{};
 }
 
-void RecordWriter::close() {
-  if (f_ != nullptr) {
-    std::fflush(f_);
-    if (owned_) std::fclose(f_);
-    f_ = nullptr;
-  }
-}
+host::Expected<void> RecordWriter::close() { return file_.commit(); }
 
 // ---------------------------------------------------------------------------------------------
 

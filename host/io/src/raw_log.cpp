@@ -128,45 +128,21 @@ bool parse_raw_log_line(std::string_view line, RawLogLine& out) {
   return unescape_bytes(line.substr(sp + 1), out.bytes);
 }
 
-RawLogWriter::~RawLogWriter() { close(); }
-
-namespace {
-
-host::Error write_failed(const std::string& path) {
-  return host::Error{StatusCode::kDataLoss, path + ": write failed: " + std::strerror(errno)};
-}
-
-host::Error not_open(const std::string& path) {
-  return host::Error{StatusCode::kFailedPrecondition, path + ": not open"};
-}
-
-}  // namespace
+RawLogWriter::~RawLogWriter() { (void)close(); }
 
 host::Expected<void> RawLogWriter::open(const std::string& path, std::string_view source_note) {
-  close();
-  path_ = path;
-  f_ = std::fopen(path.c_str(), "wb");
-  if (f_ == nullptr) {
-    return host::Error{StatusCode::kUnavailable, path + ": cannot create: " + std::strerror(errno)};
-  }
+  if (auto s = file_.open(path, host::WriteMode::kLive); !s) return s;
   line_.assign(kRawLogMagic);
   if (!source_note.empty()) {
     line_.push_back(' ');
     line_.append(source_note);
   }
   line_.push_back('\n');
-  if (auto s = put_line(); !s) return s;
-  std::fflush(f_);
-  return {};
-}
-
-host::Expected<void> RawLogWriter::put_line() {
-  if (std::fwrite(line_.data(), 1, line_.size(), f_) != line_.size()) return write_failed(path_);
-  return {};
+  if (auto s = file_.write(line_); !s) return s;
+  return file_.flush();
 }
 
 host::Expected<void> RawLogWriter::write(std::int64_t t_us, std::span<const char> bytes) {
-  if (f_ == nullptr) return not_open(path_);
   while (!bytes.empty()) {
     const std::size_t n = bytes.size() < kMaxChunkBytes ? bytes.size() : kMaxChunkBytes;
     line_.clear();
@@ -174,7 +150,7 @@ host::Expected<void> RawLogWriter::write(std::int64_t t_us, std::span<const char
     line_.push_back(' ');
     escape_bytes(bytes.first(n), line_);
     line_.push_back('\n');
-    if (auto s = put_line(); !s) return s;
+    if (auto s = file_.write(line_); !s) return s;
     bytes_ += n;
     bytes = bytes.subspan(n);
   }
@@ -182,25 +158,16 @@ host::Expected<void> RawLogWriter::write(std::int64_t t_us, std::span<const char
 }
 
 host::Expected<void> RawLogWriter::write_link_down(std::int64_t t_us, std::string_view text) {
-  if (f_ == nullptr) return not_open(path_);
   line_.assign(kLinkDownTag);
   append_time_us(t_us, line_);
   line_.push_back(' ');
   for (char c : text) line_.push_back(c == '\n' || c == '\r' ? ' ' : c);
   line_.push_back('\n');
-  return put_line();
+  return file_.write(line_);
 }
 
-host::Expected<void> RawLogWriter::flush() {
-  if (f_ != nullptr && std::fflush(f_) != 0) return write_failed(path_);
-  return {};
-}
+host::Expected<void> RawLogWriter::flush() { return file_.flush(); }
 
-void RawLogWriter::close() {
-  if (f_ != nullptr) {
-    std::fclose(f_);
-    f_ = nullptr;
-  }
-}
+host::Expected<void> RawLogWriter::close() { return file_.commit(); }
 
 }  // namespace ahrs::io

@@ -35,34 +35,54 @@ host::Expected<std::unique_ptr<FrameSource>> Session::open_source(const SessionC
   return open_log_source(config.device, config.log);
 }
 
-host::Expected<std::unique_ptr<Session>> Session::open(const SessionConfig& config) {
+host::Expected<std::unique_ptr<Session>> Session::open(const SessionConfig& config,
+                                                       OpenFailure* failure) {
+  OpenFailure ignored{};
+  OpenFailure& what = failure != nullptr ? *failure : ignored;
+  what = OpenFailure::kConfig;
+  std::vector<host::FileUse> files = config.files;
+  if (config.input != InputKind::kCan) {
+    files.push_back({config.input == InputKind::kLog ? "the log" : "--serial", config.device});
+  }
+  files.push_back({"--out", config.out_path, true});
+  files.push_back({config.record_flag, config.record_path, true});
+  if (auto s = host::check_distinct_files(files); !s) return s.error();
   auto pipeline = Pipeline::create(config.pipeline);
   if (!pipeline) return pipeline.error();
+  what = OpenFailure::kInput;
   auto source = open_source(config);
   if (!source) return source.error();
   std::unique_ptr<Session> s(new Session(config, std::move(*pipeline), std::move(*source)));
-  if (auto opened = s->open_outputs(); !opened) return opened.error();
+  what = OpenFailure::kOutput;
+  if (auto opened = s->open_outputs(); !opened) {
+    if (opened.code() == StatusCode::kInvalidArgument) what = OpenFailure::kConfig;  // UDP target
+    return opened.error();
+  }
   return s;
 }
 
 host::Expected<void> Session::open_outputs() {
-  if (!cfg_.out_path.empty()) {
-    if (auto s = writer_.open(cfg_.out_path, cfg_.out_format, cfg_.line_buffered); !s) return s;
-    outputs_.writer = &writer_;
-  }
+  // The order: what can be refused without creating anything first (a bad UDP target), then
+  // the recording, then the record output, so that a failure prints no CSV header on stdout.
   if (!cfg_.udp_target.empty()) {
     if (auto s = udp_.open(cfg_.udp_target, cfg_.udp_format); !s) return s;
     outputs_.udp = &udp_;
   }
-  if (cfg_.record_path.empty()) return {};
-  const bool can =
-      source_->kind() == SourceKind::kCan || source_->kind() == SourceKind::kCandumpLog;
-  if (!can) return raw_log_.open(cfg_.record_path, "source=" + source_->describe());
-  candump_ = std::fopen(cfg_.record_path.c_str(), "wb");
-  if (candump_ == nullptr) {
-    return host::Error{StatusCode::kUnavailable,
-                       cfg_.record_path + ": cannot create: " + std::strerror(errno)};
+  if (!cfg_.record_path.empty()) {
+    const bool can =
+        source_->kind() == SourceKind::kCan || source_->kind() == SourceKind::kCandumpLog;
+    auto s = can ? candump_.open(cfg_.record_path, host::WriteMode::kLive)
+                 : raw_log_.open(cfg_.record_path, "source=" + source_->describe());
+    if (!s) return s;
   }
+  if (cfg_.out_path.empty()) return {};
+  // A replay's output is made from a complete file: renamed into place only when complete.
+  const auto mode =
+      cfg_.input == InputKind::kLog ? host::WriteMode::kReplace : host::WriteMode::kLive;
+  if (auto s = writer_.open(cfg_.out_path, cfg_.out_format, cfg_.line_buffered, mode); !s) {
+    return s;
+  }
+  outputs_.writer = &writer_;
   return {};
 }
 
@@ -75,7 +95,7 @@ Session::Session(const SessionConfig& config, Pipeline pipeline,
   last_status_us_ = start_us_;
 }
 
-Session::~Session() { finish(); }
+Session::~Session() { (void)finish(); }
 
 void Session::set_callback(std::function<void(const AttitudeRecord&)> cb) {
   outputs_.callback = std::move(cb);
@@ -93,12 +113,14 @@ void Session::log(std::string_view text) {
 }
 
 void Session::on_bytes(std::int64_t t_us, std::span<const char> bytes) {
-  if (raw_log_.is_open()) {
-    if (raw_log_.write(t_us, bytes).ok()) {
+  if (raw_log_.is_open() && record_errors_ == 0) {
+    auto s = raw_log_.write(t_us, bytes);
+    if (s && cfg_.input != InputKind::kLog) s = raw_log_.flush();
+    if (s) {
       ++recorded_;
-      if (cfg_.input != InputKind::kLog) (void)raw_log_.flush();
     } else {
       ++record_errors_;
+      record_error_ = s.error().message;
     }
   }
   pipeline_.on_bytes(t_us, bytes);
@@ -106,14 +128,14 @@ void Session::on_bytes(std::int64_t t_us, std::span<const char> bytes) {
 
 void Session::on_can(std::int64_t t_us, const hal::CanFrame& frame, bool error_frame,
                      std::string_view interface) {
-  if (candump_ != nullptr) {
+  if (candump_.is_open() && record_errors_ == 0) {
     candump_line_.clear();
     format_candump_line(t_us, interface, frame, error_frame, candump_line_);
-    if (std::fwrite(candump_line_.data(), 1, candump_line_.size(), candump_) ==
-        candump_line_.size()) {
+    if (auto s = candump_.write(candump_line_); s) {
       ++recorded_;
     } else {
       ++record_errors_;
+      record_error_ = s.error().message;
     }
   }
   pipeline_.on_can(t_us, frame, error_frame);
@@ -122,9 +144,13 @@ void Session::on_can(std::int64_t t_us, const hal::CanFrame& frame, bool error_f
 void Session::on_link(bool up, std::int64_t t_us, std::string_view message) {
   if (!up) {
     pipeline_.on_link_down(t_us);
-    if (raw_log_.is_open()) {
-      (void)raw_log_.write_link_down(t_us, message);
-      (void)raw_log_.flush();
+    if (raw_log_.is_open() && record_errors_ == 0) {
+      auto s = raw_log_.write_link_down(t_us, message);
+      if (s) s = raw_log_.flush();
+      if (!s) {
+        ++record_errors_;
+        record_error_ = s.error().message;
+      }
     }
   }
   log(message);
@@ -132,7 +158,12 @@ void Session::on_link(bool up, std::int64_t t_us, std::string_view message) {
 
 host::Expected<void> Session::step(std::uint32_t timeout_ms) {
   auto s = source_->poll(*this, timeout_ms);
-  if (candump_ != nullptr && cfg_.input != InputKind::kLog) std::fflush(candump_);
+  if (candump_.is_open() && record_errors_ == 0 && cfg_.input != InputKind::kLog) {
+    if (auto f = candump_.flush(); !f) {
+      ++record_errors_;
+      record_error_ = f.error().message;
+    }
+  }
   return s;
 }
 
@@ -146,6 +177,10 @@ host::Expected<void> Session::run(const volatile std::sig_atomic_t* stop, bool p
     if (s.code() == StatusCode::kOutOfRange) break;
     if (!s) {
       result = s;
+      break;
+    }
+    if (auto w = write_error(); !w) {  // an output or the recording failed: stop at once
+      result = w;
       break;
     }
     const std::int64_t now = hal::posix::monotonic_now_us();
@@ -165,8 +200,49 @@ host::Expected<void> Session::run(const volatile std::sig_atomic_t* stop, bool p
     if (end_us > 0 && now >= end_us) break;
   }
   if (progress) print_progress(true);
-  finish();
-  return result;
+  if (finished_) return result;
+  finished_ = true;
+  pipeline_.finish();  // held samples may still be written
+  if (result) result = write_error();
+  if (result && cfg_.input == InputKind::kLog && pipeline_.stats().samples == 0) {
+    result =
+        host::Error{StatusCode::kNotFound, cfg_.device + ": no sample frames found in this file (" +
+                                               source_->describe() + ")"};
+  }
+  auto closed = close_outputs(result.ok());
+  return result ? closed : result;
+}
+
+host::Expected<void> Session::write_error() const {
+  if (outputs_.write_errors > 0) {
+    const std::uint64_t written = pipeline_.stats().records - outputs_.write_errors;
+    return host::Error{StatusCode::kDataLoss, outputs_.first_error + " (output stopped after " +
+                                                  std::to_string(written) + " records)"};
+  }
+  if (record_errors_ > 0) {
+    return host::Error{StatusCode::kDataLoss, record_error_ + " (recording stopped after " +
+                                                  std::to_string(recorded_) + " chunks)"};
+  }
+  return {};
+}
+
+host::Expected<void> Session::close_outputs(bool commit) {
+  udp_.close();
+  if (!commit) {
+    writer_.abandon();
+    (void)raw_log_.close();  // a live file keeps what was written
+    candump_.abandon();
+    return {};
+  }
+  host::Expected<void> first;
+  auto keep_first = [&](host::Expected<void> s) {
+    if (first && !s) first = std::move(s);
+  };
+  keep_first(writer_.close());
+  keep_first(raw_log_.close());
+  keep_first(candump_.commit());
+  if (!first) close_failed_ = true;
+  return first;
 }
 
 void Session::print_progress(bool final_line) {
@@ -185,17 +261,15 @@ void Session::print_progress(bool final_line) {
   std::fflush(stderr);
 }
 
-void Session::finish() {
-  if (finished_) return;
+host::Expected<void> Session::finish() {
+  if (finished_) return {};
   finished_ = true;
   pipeline_.finish();
-  writer_.close();
-  udp_.close();
-  raw_log_.close();
-  if (candump_ != nullptr) {
-    std::fclose(candump_);
-    candump_ = nullptr;
+  if (auto w = write_error(); !w) {
+    (void)close_outputs(false);
+    return w;
   }
+  return close_outputs(true);
 }
 
 std::string Session::status_line() const {

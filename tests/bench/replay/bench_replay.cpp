@@ -82,7 +82,7 @@ void replay(benchmark::State& state, const char* filter, bool csv) {
     auto& s = *opened;
     while (s->step(100).ok()) {
     }
-    s->finish();
+    if (auto f = s->finish(); !f) state.SkipWithError(f.message().c_str());
     samples += s->pipeline().stats().samples;
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(samples));

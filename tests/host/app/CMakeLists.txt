@@ -4,3 +4,9 @@ ahrs_add_gtest(host_app_cli_test SOURCES test_cli.cpp LIBS ahrs_common TIMEOUT 2
 target_compile_definitions(host_app_cli_test PRIVATE AHRS_BIN="$<TARGET_FILE:ahrs>"
                                                      BOARD_SIM="$<TARGET_FILE:ahrs-board-sim>")
 add_dependencies(host_app_cli_test ahrs ahrs-board-sim)
+
+# Issue 12's data loss: same-file refusal, outputs replaced only when complete, full disks.
+ahrs_add_gtest(host_app_data_safety_test SOURCES test_data_safety.cpp LIBS ahrs_common TIMEOUT 120)
+target_compile_definitions(host_app_data_safety_test PRIVATE AHRS_BIN="$<TARGET_FILE:ahrs>"
+                                                             BOARD_SIM="$<TARGET_FILE:ahrs-board-sim>")
+add_dependencies(host_app_data_safety_test ahrs ahrs-board-sim)

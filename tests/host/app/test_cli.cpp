@@ -21,65 +21,11 @@
 #include "ahrs/can_layout.hpp"
 #include "ahrs/gpadc.hpp"
 
-extern char** environ;
+#include "cli_util.hpp"
 
 namespace {
 
-const std::string kAhrs = AHRS_BIN;
-const std::string kSim = BOARD_SIM;
-
-std::string dir() {
-  static const std::string d = [] {
-    // One directory per process: CTest runs the tests of this binary as parallel processes, and
-    // they must not share cmd.out / cmd.err.
-    std::string p =
-        std::string(::testing::TempDir()) + "/ahrs-cli-test-" + std::to_string(::getpid());
-    std::string cmd = "mkdir -p '" + p + "'";
-    EXPECT_EQ(std::system(cmd.c_str()), 0);
-    return p;
-  }();
-  return d;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
-void spit(const std::string& path, const std::string& text) {
-  std::ofstream f(path, std::ios::binary);
-  f << text;
-}
-
-struct Result {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-// Runs a shell command line; stdout and stderr captured in files.
-Result run(const std::string& args) {
-  const std::string out = dir() + "/cmd.out", err = dir() + "/cmd.err";
-  const std::string cmd = args + " >'" + out + "' 2>'" + err + "' </dev/null";
-  const int st = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : 128;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
-}
-
-std::string calibration() {
-  const std::string p = dir() + "/board.toml";
-  static bool done = false;
-  if (!done) {
-    EXPECT_EQ(run("'" + kSim + "' --write-calibration '" + p + "'").code, 0);
-    done = true;
-  }
-  return p;
-}
+using namespace ahrs_cli_test;  // NOLINT(google-build-using-namespace): the test helpers
 
 struct BadCase {
   std::string args;
@@ -205,42 +151,13 @@ TEST(AhrsCli, CandumpLogReplaysDeterministically) {
   EXPECT_NE(ta.find(",can\n"), std::string::npos);
 }
 
-// Starts a process with stderr to a file; returns its pid.
-pid_t spawn(const std::vector<std::string>& argv, const std::string& err_path) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 2, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-  std::vector<char*> args;
-  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  pid_t pid = -1;
-  EXPECT_EQ(posix_spawn(&pid, args[0], &fa, nullptr, args.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&fa);
-  return pid;
-}
-
-int wait_exit(pid_t pid) {
-  int st = 0;
-  waitpid(pid, &st, 0);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-}
-
 TEST(AhrsCli, RecordedLiveRunReplaysToTheSameAttitude) {
   const std::string cal = calibration();
   const std::string sim_err = dir() + "/sim.err";
   const pid_t sim = spawn({kSim, "--scenario", "cart", "--rate", "100", "--duration", "9", "--out",
                            "pty", "--seed", "3"},
                           sim_err);
-  std::string pty;
-  for (int i = 0; i < 200 && pty.empty(); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    const std::string e = slurp(sim_err);
-    const auto at = e.find("pty: ");
-    if (at != std::string::npos && e.find('\n', at) != std::string::npos) {
-      pty = e.substr(at + 5, e.find('\n', at) - at - 5);
-    }
-  }
+  const std::string pty = wait_for_pty(sim_err);
   ASSERT_FALSE(pty.empty()) << slurp(sim_err);
   const std::string live = dir() + "/live.csv", rec = dir() + "/live.log";
   const std::string run_err = dir() + "/run.err";

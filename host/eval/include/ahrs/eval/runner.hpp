@@ -22,6 +22,7 @@
 #include "ahrs/est/mekf_smoother.hpp"
 #include "ahrs/eval/imu_csv.hpp"
 #include "ahrs/host/expected.hpp"
+#include "ahrs/host/output_file.hpp"
 
 namespace ahrs::eval {
 
@@ -129,12 +130,17 @@ class AttitudeCsvWriter {
   AttitudeCsvWriter(const AttitudeCsvWriter&) = delete;
   AttitudeCsvWriter& operator=(const AttitudeCsvWriter&) = delete;
 
-  /// "-" writes to stdout. Writes the header.
+  /// "-" writes to stdout. Writes the header. The file is written beside the target and
+  /// renamed into place by close() (host::OutputFile, kReplace): without a successful close()
+  /// (a bad input, a write error) an existing file of that name is left as it was.
   /// Errors name the path ("stdout" for "-"): "PATH: cannot create: REASON" (kUnavailable),
-  /// "PATH: write failed: REASON" (kUnavailable), "PATH: not open" (kFailedPrecondition).
+  /// "PATH: write failed: REASON" (kDataLoss), "PATH: not open" (kFailedPrecondition).
   host::Expected<void> open(const std::string& path);
   host::Expected<void> write(const AttitudeRow& row);
+  /// Commits the file (renames it into place).
   host::Expected<void> close();
+  /// Drops what was written; an existing file of that name stays as it was.
+  void abandon() { file_.abandon(); }
 
   /// The header line, without newline.
   static const char* header();
@@ -142,12 +148,8 @@ class AttitudeCsvWriter {
   static void format(const AttitudeRow& row, std::string& out);
 
  private:
-  std::FILE* file_ = nullptr;
-  bool is_stdout_ = false;
-  std::string path_;
+  host::OutputFile file_;
   std::string line_;
-
-  [[nodiscard]] host::Error write_failed() const;  // "PATH: write failed: strerror(errno)"
 };
 
 }  // namespace ahrs::eval

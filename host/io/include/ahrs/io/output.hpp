@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "ahrs/host/expected.hpp"
+#include "ahrs/host/output_file.hpp"
 #include "ahrs/io/attitude.hpp"
 
 namespace ahrs::io {
@@ -133,16 +134,21 @@ class RecordWriter {
   RecordWriter& operator=(const RecordWriter&) = delete;
 
   /// `line_buffered`: flush after every record (live runs); false: flush at close (replay).
+  /// `mode`: kLive writes the file in place (fsync'd at host::kLiveSyncInterval_s); kReplace
+  /// writes beside it and close() renames it into place (host::OutputFile).
   /// Errors name the path: kUnavailable (cannot create), kDataLoss (the header not written).
-  host::Expected<void> open(const std::string& path, OutputFormat format, bool line_buffered);
+  host::Expected<void> open(const std::string& path, OutputFormat format, bool line_buffered,
+                            host::WriteMode mode = host::WriteMode::kLive);
   /// kDataLoss when the record could not be written (the message names the path).
   host::Expected<void> write(const AttitudeRecord& r);
-  void close();
-  [[nodiscard]] bool is_open() const { return f_ != nullptr; }
+  /// Flushes and closes (kReplace: renames into place); the error says what was lost.
+  host::Expected<void> close();
+  /// Closes without committing (kReplace: an existing file of that name stays as it was).
+  void abandon() { file_.abandon(); }
+  [[nodiscard]] bool is_open() const { return file_.is_open(); }
 
  private:
-  std::FILE* f_ = nullptr;
-  bool owned_ = false;
+  host::OutputFile file_;
   bool line_buffered_ = true;
   OutputFormat format_{};
   std::uint32_t sequence_ = 0;
@@ -184,14 +190,16 @@ struct Outputs {
   RecordWriter* writer = nullptr;
   UdpSender* udp = nullptr;
   std::function<void(const AttitudeRecord&)> callback;  ///< the C++ API (may be empty)
-  std::uint64_t write_errors = 0;
-  std::string last_error;
+  std::uint64_t write_errors = 0;  ///< records not written (the writer stops at the first error)
+  std::string first_error;         ///< what the first failed write said
 
   void emit(const AttitudeRecord& r) {
     if (writer != nullptr) {
-      if (auto s = writer->write(r); !s) {
+      if (write_errors > 0) {
         ++write_errors;
-        last_error = s.message();
+      } else if (auto s = writer->write(r); !s) {
+        ++write_errors;
+        first_error = s.message();
       }
     }
     if (udp != nullptr) udp->send(r);

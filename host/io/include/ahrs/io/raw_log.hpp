@@ -34,6 +34,7 @@
 #include <vector>
 
 #include "ahrs/host/expected.hpp"
+#include "ahrs/host/output_file.hpp"
 
 namespace ahrs::io {
 
@@ -73,24 +74,23 @@ class RawLogWriter {
   RawLogWriter(const RawLogWriter&) = delete;
   RawLogWriter& operator=(const RawLogWriter&) = delete;
 
-  /// Creates (truncates) `path` and writes the header line with `source_note`. Errors name the
-  /// path: kUnavailable (cannot create), kDataLoss (write failed).
+  /// Creates (truncates) `path` and writes the header line with `source_note`. The log is a live
+  /// file (host::OutputFile kLive): written in place, fsync'd at most every
+  /// host::kLiveSyncInterval_s by flush() and at close(). Errors name the path: kUnavailable
+  /// (cannot create), kDataLoss (write failed).
   host::Expected<void> open(const std::string& path, std::string_view source_note);
   /// Appends one received chunk.
   host::Expected<void> write(std::int64_t t_us, std::span<const char> bytes);
   /// Appends a "#link-down" line (newlines in `text` become spaces).
   host::Expected<void> write_link_down(std::int64_t t_us, std::string_view text);
   host::Expected<void> flush();
-  void close();
-  [[nodiscard]] bool is_open() const { return f_ != nullptr; }
+  /// Flushes, fsyncs and closes; the error says what was lost.
+  host::Expected<void> close();
+  [[nodiscard]] bool is_open() const { return file_.is_open(); }
   [[nodiscard]] std::uint64_t bytes_logged() const { return bytes_; }
 
  private:
-  /// Writes line_ in one fwrite.
-  host::Expected<void> put_line();
-
-  std::FILE* f_ = nullptr;
-  std::string path_;
+  host::OutputFile file_;
   std::string line_;
   std::uint64_t bytes_ = 0;
 };

@@ -24,6 +24,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "ahrs/io/candump_log.hpp"
 #include "ahrs/io/output.hpp"
@@ -42,12 +43,17 @@ struct SessionConfig {
   bool wait_for_device = false;  ///< start even when the device/interface is not there yet
   LogOptions log;                ///< replay pacing
   PipelineConfig pipeline;
-  std::string out_path;            ///< "-" stdout, a file, or "" (no record output)
-  OutputFormat out_format{};       ///< the first of OutputFormat: csv
-  bool line_buffered = true;       ///< flush the output after every record (live)
-  std::string udp_target;          ///< "" none; "HOST:PORT" / ":PORT" / "PORT"
-  UdpFormat udp_format{};          ///< the first of UdpFormat: binary
-  std::string record_path;         ///< "" none: raw log (serial) or candump log (CAN)
+  std::string out_path;                  ///< "-" stdout, a file, or "" (no record output)
+  OutputFormat out_format{};             ///< the first of OutputFormat: csv
+  bool line_buffered = true;             ///< flush the output after every record (live)
+  std::string udp_target;                ///< "" none; "HOST:PORT" / ":PORT" / "PORT"
+  UdpFormat udp_format{};                ///< the first of UdpFormat: binary
+  std::string record_path;               ///< "" none: raw log (serial) or candump log (CAN)
+  std::string record_flag = "--record";  ///< how the user named record_path (in messages)
+  /// Other files the caller reads (the config file, the calibration file): Session::open refuses
+  /// when an output (out_path, record_path) is one of them, the input log or the other output,
+  /// however the path is spelt (host::check_distinct_files).
+  std::vector<host::FileUse> files;
   double status_interval_s = 5.0;  ///< status line period on stderr (<= 0: never)
   double duration_s = 0.0;         ///< run() stops after this long (<= 0: until the end / stopped)
 };
@@ -60,8 +66,16 @@ struct SessionStats {
 
 class Session final : private ChunkHandler {
  public:
-  /// Opens the source, outputs and recording. Errors name the device or file.
-  static host::Expected<std::unique_ptr<Session>> open(const SessionConfig& config);
+  /// What a failed open() could not do, for a program's exit code.
+  enum class OpenFailure : std::uint8_t {
+    kConfig,  ///< the configuration (an output that is an input, a bad filter or UDP target)
+    kInput,   ///< the source (no such device, an unreadable log)
+    kOutput,  ///< an output or the recording (cannot create, the header not written)
+  };
+  /// Opens the source, outputs and recording. Errors name the device or file; `failure`, when
+  /// given, says which part failed.
+  static host::Expected<std::unique_ptr<Session>> open(const SessionConfig& config,
+                                                       OpenFailure* failure = nullptr);
   ~Session();
 
   /// Called for every record (from step()).
@@ -75,11 +89,20 @@ class Session final : private ChunkHandler {
 
   /// Runs until the log ends, duration_s elapses or *stop becomes non-zero, printing the status
   /// line every status_interval_s and, when `progress`, a progress bar for logs. Ok at a normal
-  /// end; else the fatal input error.
+  /// end; else the error that ended it: the fatal input error, the first write error of an
+  /// output or the recording (output_failed(); the run stops at once), or, for a log, no sample
+  /// frames at all. On an error the outputs are not committed: a replay's --out file
+  /// (host::OutputFile kReplace) is dropped and an existing file of that name stays as it was;
+  /// live files keep what was written.
   host::Expected<void> run(const volatile std::sig_atomic_t* stop, bool progress);
 
-  /// Flushes and closes outputs and the recording; counts incomplete CAN sets.
-  void finish();
+  /// Ends the pipeline (counts incomplete CAN sets), then flushes, fsyncs and closes the outputs
+  /// and the recording (a replay's --out is renamed into place). The error says what was lost.
+  host::Expected<void> finish();
+  /// True when the session ended because an output or the recording could not be written.
+  [[nodiscard]] bool output_failed() const {
+    return outputs_.write_errors > 0 || record_errors_ > 0 || close_failed_;
+  }
 
   /// The status line (no newline): frames accepted, rejected by cause, lost, rate, link.
   [[nodiscard]] std::string status_line() const;
@@ -96,6 +119,10 @@ class Session final : private ChunkHandler {
   static host::Expected<std::unique_ptr<FrameSource>> open_source(const SessionConfig& config);
   /// Opens the record file, the UDP target and the recording.
   host::Expected<void> open_outputs();
+  /// The first write error of an output or the recording, with what was written before it.
+  [[nodiscard]] host::Expected<void> write_error() const;
+  /// Closes the outputs: commits them (`commit`) or drops them; the first error.
+  host::Expected<void> close_outputs(bool commit);
   void on_bytes(std::int64_t t_us, std::span<const char> bytes) override;
   void on_can(std::int64_t t_us, const hal::CanFrame& frame, bool error_frame,
               std::string_view interface) override;
@@ -110,10 +137,12 @@ class Session final : private ChunkHandler {
   UdpSender udp_;
   Outputs outputs_;
   RawLogWriter raw_log_;
-  std::FILE* candump_ = nullptr;
+  host::OutputFile candump_;
   std::string candump_line_;
   std::uint64_t recorded_ = 0;
   std::uint64_t record_errors_ = 0;
+  std::string record_error_;   ///< the first recording error
+  bool close_failed_ = false;  ///< committing an output failed
   std::function<void(std::string_view)> log_;
   std::string last_event_;
   // Status line rate.
