@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "ahrs/est/any_filter.hpp"
+#include "ahrs/est/filter_params.hpp"
 #include "ahrs/eval/imu_csv.hpp"
 #include "ahrs/eval/runner.hpp"
 #include "ahrs/host/output_file.hpp"
@@ -116,8 +117,13 @@ void add_estimate_command(CLI::App& app) {
   cmd->add_option("--frame", opts->frame,
                   "Navigation frame of the output quaternion and angles: ned (default) or enu");
   cmd->add_option("--out", opts->out, "Output CSV file ('-' for stdout)")->required();
+  // The range of the config key filter.declination_deg, from the estimator's one descriptor.
+  const auto decl =
+      std::find_if(std::begin(est::kFilterParams), std::end(est::kFilterParams),
+                   [](const est::FilterParam& p) { return p.key == "declination_deg"; });
   cmd->add_option("--declination-deg", opts->declination_deg,
-                  "Magnetic declination, degrees east positive (default 0)");
+                  "Magnetic declination, degrees east positive (default 0)")
+      ->check(finite_range(decl->lo, decl->hi));
   cmd->add_flag("--quiet,-q", opts->quiet, "No summary on stderr");
   cmd->callback([opts] { run_estimate(*opts); });
 }

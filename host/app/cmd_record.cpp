@@ -31,8 +31,8 @@ void add_record_command(CLI::App& app) {
     auto live = io::live_session_config(o, /*calibration_optional=*/true);
     if (!live) fail(2, live.error());  // no input, no or a bad calibration file
     io::SessionConfig cfg = std::move(*live);
-    // No estimation output while recording: the start-up null is not needed.
-    cfg.pipeline.still_timeout_s = 1e-9;
+    // No estimation while recording: no start-up null (and none of its messages).
+    cfg.pipeline.startup_null = false;
     cfg.duration_s = fl.duration_s;
     cfg.record_flag = "--to";
     auto session = open_session(fail, cfg, fl, o);

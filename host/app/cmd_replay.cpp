@@ -30,9 +30,11 @@ void add_replay_command(CLI::App& app) {
   RunFlags& f = state->flags;
   add_table_flags(cmd, f, io::kReplayCommand);
   add_command_flags(cmd, f, /*live=*/false);
-  cmd->add_flag("--realtime", state->realtime, "Pace by the recorded receive times");
+  auto* realtime =
+      cmd->add_flag("--realtime", state->realtime, "Pace by the recorded receive times");
   cmd->add_option("--speed", state->speed, "With --realtime: time scale (2 = twice as fast)")
-      ->check(CLI::Range(0.001, 1000.0));
+      ->check(finite_range(0.001, 1000.0))
+      ->needs(realtime);  // without --realtime it would be ignored: refused instead
   cmd->add_option("--interface", state->interface,
                   "candump logs: only frames of this interface (default: all)");
   cmd->add_flag("--no-progress", state->no_progress, "No progress bar even on a terminal");

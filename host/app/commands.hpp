@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <span>
 #include <string>
@@ -36,6 +37,22 @@ class Failure {
  private:
   const char* command_;
 };
+
+/// The one range check of a numeric flag: a finite number in [lo, hi] (CLI::Range alone lets
+/// "nan" through). The option table gives lo and hi (the config key's range); exit code 105.
+inline CLI::Validator finite_range(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& text) -> std::string {
+        double v = 0.0;
+        if (!CLI::detail::lexical_cast(text, v)) return "'" + text + "' is not a number";
+        if (!std::isfinite(v) || v < lo || v > hi) {
+          return "'" + text + "' is not in [" + CLI::detail::to_string(lo) + ", " +
+                 CLI::detail::to_string(hi) + "]";
+        }
+        return {};
+      },
+      "FINITE in [" + CLI::detail::to_string(lo) + " - " + CLI::detail::to_string(hi) + "]");
+}
 
 /// Which filters a command can run: the streaming ones (est::AnyFilter), or those and the
 /// offline smoother (eval::filter_names(): + mekf-smooth), for commands that read a whole file.

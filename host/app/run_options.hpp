@@ -72,7 +72,7 @@ inline void add_table_flags(CLI::App* cmd, RunFlags& f, std::uint8_t command) {
             if (o.text == io::TextKind::kInputFile) x->check(CLI::ExistingFile);
             return x;
           } else if constexpr (std::is_same_v<B, io::OptionRef<double>>) {
-            return cmd->add_option(flag, b(f.v), help)->check(CLI::Range(o.range.lo, o.range.hi));
+            return cmd->add_option(flag, b(f.v), help)->check(finite_range(o.range.lo, o.range.hi));
           } else {
             return cmd->add_option(flag, b(f.v), help)
                 ->check(CLI::Range(static_cast<std::int64_t>(o.range.lo),
@@ -93,6 +93,9 @@ inline void add_table_flags(CLI::App* cmd, RunFlags& f, std::uint8_t command) {
   }
 }
 
+/// The longest --duration (about 31 years): a bound a user can read in the error message.
+inline constexpr double kMaxDuration_s = 1e9;
+
 /// The flags of a command that are not configuration (--config, --duration for live input).
 inline void add_command_flags(CLI::App* cmd, RunFlags& f, bool live) {
   f.opt["--config"] =
@@ -101,7 +104,7 @@ inline void add_command_flags(CLI::App* cmd, RunFlags& f, bool live) {
   if (!live) return;
   f.opt["--duration"] = cmd->add_option("--duration", f.duration_s,
                                         "Stop after this many seconds (default: run until stopped)")
-                            ->check(CLI::NonNegativeNumber);
+                            ->check(finite_range(0.0, kMaxDuration_s));
 }
 
 /// Merges defaults < --config file < flags into the final options.

@@ -43,7 +43,8 @@ Pipeline::Pipeline(const PipelineConfig& config, est::AnyFilter filter)
       filter_(std::move(filter)),
       reassembler_(config.can_layout),
       clock_(config.rate_hz, config.paper_gap_s),
-      null_(null_config(config), config.rate_hz, config.calibration.needs_gyro_null()),
+      null_(null_config(config), config.rate_hz,
+            config.startup_null && config.calibration.needs_gyro_null()),
       log_(no_log) {}
 
 void Pipeline::set_log(std::function<void(std::string_view)> log) {

@@ -52,6 +52,13 @@ host::Expected<std::unique_ptr<Session>> Session::open(const SessionConfig& conf
   what = OpenFailure::kInput;
   auto source = open_source(config);
   if (!source) return source.error();
+  if (config.input == InputKind::kLog && config.log.realtime &&
+      (*source)->kind() == SourceKind::kPlainBytes) {
+    what = OpenFailure::kConfig;
+    return host::Error{"--realtime: " + config.device +
+                       " is plain bytes, which carry no receive times to pace by (a raw log or "
+                       "a candump log does)"};
+  }
   std::unique_ptr<Session> s(new Session(config, std::move(*pipeline), std::move(*source)));
   what = OpenFailure::kOutput;
   if (auto opened = s->open_outputs(); !opened) {
@@ -172,6 +179,7 @@ host::Expected<void> Session::run(const volatile std::sig_atomic_t* stop, bool p
   const std::int64_t end_us =
       cfg_.duration_s > 0 ? start_us_ + static_cast<std::int64_t>(cfg_.duration_s * 1e6) : 0;
   host::Expected<void> result;
+  bool bounded_end = false;  // ended by duration_s
   while (stop == nullptr || *stop == 0) {
     auto s = step(100);
     if (s.code() == StatusCode::kOutOfRange) break;
@@ -197,13 +205,17 @@ host::Expected<void> Session::run(const volatile std::sig_atomic_t* stop, bool p
       if (progress) std::fputs("\r\033[K", stderr);
       std::fprintf(stderr, "%s\n", status_line().c_str());
     }
-    if (end_us > 0 && now >= end_us) break;
+    if (end_us > 0 && now >= end_us) {
+      bounded_end = true;
+      break;
+    }
   }
   if (progress) print_progress(true);
   if (finished_) return result;
   finished_ = true;
   pipeline_.finish();  // held samples may still be written
   if (result) result = write_error();
+  if (result && bounded_end) result = link_at_end();
   if (result && cfg_.input == InputKind::kLog && pipeline_.stats().samples == 0) {
     result =
         host::Error{StatusCode::kNotFound, cfg_.device + ": no sample frames found in this file (" +
@@ -211,6 +223,19 @@ host::Expected<void> Session::run(const volatile std::sig_atomic_t* stop, bool p
   }
   auto closed = close_outputs(result.ok());
   return result ? closed : result;
+}
+
+host::Expected<void> Session::link_at_end() const {
+  const auto& l = source_->link();
+  const bool live = source_->kind() == SourceKind::kSerial || source_->kind() == SourceKind::kCan;
+  if (!live || l.up) return {};
+  char what[160];
+  std::snprintf(what, sizeof what,
+                "the link was down at the end of the run, for the last %.1f s (%llu drop-outs): "
+                "what the board sent then is lost",
+                static_cast<double>(realtime_now_us() - l.down_since_us) * 1e-6,
+                static_cast<unsigned long long>(l.disconnects));
+  return host::Error{StatusCode::kUnavailable, cfg_.device + ": " + what};
 }
 
 host::Expected<void> Session::write_error() const {
@@ -272,15 +297,20 @@ host::Expected<void> Session::finish() {
   return close_outputs(true);
 }
 
-std::string Session::status_line() const {
+std::string Session::status_line() const { return line(false); }
+
+std::string Session::line(bool final) const {
   const auto& d = pipeline_.decoder_counters();
   const auto& c = pipeline_.can_counters();
   const auto& p = pipeline_.stats();
   const auto& l = source_->link();
-  const double elapsed = static_cast<double>(hal::posix::monotonic_now_us() - start_us_) * 1e-6;
+  // A replay's time is the log's (its records' board time), not how long the replay took.
+  const double wall_s = static_cast<double>(hal::posix::monotonic_now_us() - start_us_) * 1e-6;
+  const bool log_time = cfg_.input == InputKind::kLog && outputs_.emitted > 1;
+  const double elapsed = log_time ? outputs_.last_t_s - outputs_.first_t_s : wall_s;
   char head[160];
   std::snprintf(head, sizeof head,
-                "ahrs: %.0f s | samples %llu (paper %llu, checked %llu, can %llu)", elapsed,
+                "ahrs: %.1f s | samples %llu (paper %llu, checked %llu, can %llu)", elapsed,
                 static_cast<unsigned long long>(p.samples),
                 static_cast<unsigned long long>(d.accepted_paper),
                 static_cast<unsigned long long>(d.accepted_checked),
@@ -312,7 +342,11 @@ std::string Session::status_line() const {
   s += " | lost " + std::to_string(p.lost);
   if (p.board_gaps > 0) s += " (board gaps " + std::to_string(p.board_gaps) + ")";
   char rate[48];
-  std::snprintf(rate, sizeof rate, " | %.1f Hz", rate_hz_);
+  // The summary (and a run without status lines) gives the mean rate over the whole run.
+  const double n =
+      log_time ? static_cast<double>(outputs_.emitted - 1) : static_cast<double>(p.samples);
+  const double mean_hz = elapsed > 0 ? n / elapsed : 0.0;
+  std::snprintf(rate, sizeof rate, " | %.1f Hz", final || rate_hz_ == 0.0 ? mean_hz : rate_hz_);
   s += rate;
   if (source_->kind() == SourceKind::kSerial || source_->kind() == SourceKind::kCan) {
     if (l.up) {
@@ -325,8 +359,11 @@ std::string Session::status_line() const {
     }
     if (l.disconnects > 0) {
       char buf[96];
+      // The outage still going on counts too, not only the ended ones.
+      const double down_s =
+          l.up ? 0.0 : static_cast<double>(realtime_now_us() - l.down_since_us) * 1e-6;
       std::snprintf(buf, sizeof buf, " (%llu drop-outs, %.1f s without link)",
-                    static_cast<unsigned long long>(l.disconnects), l.outage_s);
+                    static_cast<unsigned long long>(l.disconnects), l.outage_s + down_s);
       s += buf;
     }
     if (source_->kind() == SourceKind::kCan) {
@@ -334,14 +371,16 @@ std::string Session::status_line() const {
       if (p.can_error_frames > 0) s += " | CAN error frames " + std::to_string(p.can_error_frames);
     }
   }
-  s += " | gyro null: ";
-  s += to_string(pipeline_.null_state());
+  if (cfg_.pipeline.startup_null) {
+    s += " | gyro null: ";
+    s += to_string(pipeline_.null_state());
+  }
   if (!l.last_error.empty()) s += " | last error: " + l.last_error;
   return s;
 }
 
 std::string Session::summary() const {
-  std::string s = status_line();
+  std::string s = line(true);
   const auto& l = source_->link();
   const auto& p = pipeline_.stats();
   s += "\nahrs: records " + std::to_string(p.records);

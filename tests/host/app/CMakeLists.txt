@@ -10,3 +10,9 @@ ahrs_add_gtest(host_app_data_safety_test SOURCES test_data_safety.cpp LIBS ahrs_
 target_compile_definitions(host_app_data_safety_test PRIVATE AHRS_BIN="$<TARGET_FILE:ahrs>"
                                                              BOARD_SIM="$<TARGET_FILE:ahrs-board-sim>")
 add_dependencies(host_app_data_safety_test ahrs ahrs-board-sim)
+
+# Issue 12's exits and values: flag ranges, refused flags, summaries, a lost link at the end.
+ahrs_add_gtest(host_app_truthful_exits_test SOURCES test_truthful_exits.cpp LIBS ahrs_io TIMEOUT 120)
+target_compile_definitions(host_app_truthful_exits_test PRIVATE AHRS_BIN="$<TARGET_FILE:ahrs>"
+                                                                BOARD_SIM="$<TARGET_FILE:ahrs-board-sim>")
+add_dependencies(host_app_truthful_exits_test ahrs ahrs-board-sim)

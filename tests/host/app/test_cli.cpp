@@ -161,14 +161,15 @@ TEST(AhrsCli, RecordedLiveRunReplaysToTheSameAttitude) {
   ASSERT_FALSE(pty.empty()) << slurp(sim_err);
   const std::string live = dir() + "/live.csv", rec = dir() + "/live.log";
   const std::string run_err = dir() + "/run.err";
+  // The host stops before the board: a link lost before the end of --duration is an error.
   const pid_t host = spawn({kAhrs, "run", "--serial", pty, "--calibration", cal, "--record", rec,
-                            "--out", live, "--duration", "11", "--status-interval", "2"},
+                            "--out", live, "--duration", "7", "--status-interval", "2"},
                            run_err);
   EXPECT_EQ(wait_exit(sim), 0) << slurp(sim_err);
   EXPECT_EQ(wait_exit(host), 0) << slurp(run_err);
   const std::string live_text = slurp(live);
-  // About 9 s at 100 Hz minus the 2 s still period.
-  EXPECT_GT(std::count(live_text.begin(), live_text.end(), '\n'), 500) << slurp(run_err);
+  // About 7 s at 100 Hz minus the 2 s still period.
+  EXPECT_GT(std::count(live_text.begin(), live_text.end(), '\n'), 400) << slurp(run_err);
   EXPECT_NE(slurp(run_err).find("samples"), std::string::npos);  // the status line
 
   const Result r = run("'" + kAhrs + "' replay '" + rec + "' --calibration '" + cal + "' --out '" +

@@ -192,8 +192,13 @@ struct Outputs {
   std::function<void(const AttitudeRecord&)> callback;  ///< the C++ API (may be empty)
   std::uint64_t write_errors = 0;  ///< records not written (the writer stops at the first error)
   std::string first_error;         ///< what the first failed write said
+  std::uint64_t emitted = 0;       ///< records emitted
+  double first_t_s = 0.0;          ///< board time of the first and the last record
+  double last_t_s = 0.0;
 
   void emit(const AttitudeRecord& r) {
+    if (emitted++ == 0) first_t_s = r.t_s;
+    last_t_s = r.t_s;
     if (writer != nullptr) {
       if (write_errors > 0) {
         ++write_errors;

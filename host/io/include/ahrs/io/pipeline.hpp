@@ -44,9 +44,12 @@ struct PipelineConfig {
   std::string filter = "mekf";  ///< est::AnyFilter::names()
   est::FilterConfig filter_config{};
   NavFrame frame = NavFrame::kNed;
-  double rate_hz = 100.0;         ///< board sample rate until the board reports its own
-  bool adopt_board_rate = true;   ///< use the rate from the board's status message
-  ahrs::CanLayout can_layout{};   ///< CAN IDs (base 0x100 by default)
+  double rate_hz = 100.0;        ///< board sample rate until the board reports its own
+  bool adopt_board_rate = true;  ///< use the rate from the board's status message
+  ahrs::CanLayout can_layout{};  ///< CAN IDs (base 0x100 by default)
+  /// false: no start-up gyro null at all (`ahrs record` estimates nothing: no null messages,
+  /// no "no still start-up" warning, no gyro null in the status line).
+  bool startup_null = true;
   double still_s = 2.0;           ///< start-up still period for the gyro null, s
   double still_timeout_s = 10.0;  ///< give up waiting for a still start-up after this long and
                                   ///< run with the nominal null (flagged); <= 0: wait forever

@@ -89,7 +89,8 @@ class Session final : private ChunkHandler {
 
   /// Runs until the log ends, duration_s elapses or *stop becomes non-zero, printing the status
   /// line every status_interval_s and, when `progress`, a progress bar for logs. Ok at a normal
-  /// end; else the error that ended it: the fatal input error, the first write error of an
+  /// end; else the error that ended it: the fatal input error, a live link that is down when
+  /// duration_s ends (what the board sent then is lost), the first write error of an
   /// output or the recording (output_failed(); the run stops at once), or, for a log, no sample
   /// frames at all. On an error the outputs are not committed: a replay's --out file
   /// (host::OutputFile kReplace) is dropped and an existing file of that name stays as it was;
@@ -119,6 +120,8 @@ class Session final : private ChunkHandler {
   static host::Expected<std::unique_ptr<FrameSource>> open_source(const SessionConfig& config);
   /// Opens the record file, the UDP target and the recording.
   host::Expected<void> open_outputs();
+  /// An error when a live link is down at the end of a run bounded by duration_s.
+  [[nodiscard]] host::Expected<void> link_at_end() const;
   /// The first write error of an output or the recording, with what was written before it.
   [[nodiscard]] host::Expected<void> write_error() const;
   /// Closes the outputs: commits them (`commit`) or drops them; the first error.
@@ -128,6 +131,8 @@ class Session final : private ChunkHandler {
               std::string_view interface) override;
   void on_link(bool up, std::int64_t t_us, std::string_view message) override;
   void log(std::string_view text);
+  /// The status line; `final`: over the whole run (the summary), else since the last line.
+  [[nodiscard]] std::string line(bool final) const;
   void print_progress(bool final_line);
 
   SessionConfig cfg_;

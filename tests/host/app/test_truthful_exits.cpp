@@ -1,0 +1,149 @@
+// Exit codes and values that tell the truth (issue 12): every numeric flag has its config key's
+// range and refuses NaN; flags that would be ignored are refused; summaries give the time and
+// rate of the run (a replay: of the log); `record` says nothing about a gyro null it does not
+// need; a link lost before the end of --duration is an error with a final line saying so; a
+// failing output prints no CSV header first.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <regex>
+#include <string>
+#include <variant>
+
+#include "ahrs/io/options.hpp"
+#include "cli_util.hpp"
+
+namespace {
+
+using namespace ahrs_cli_test;  // NOLINT(google-build-using-namespace): the test helpers
+
+std::string q(const std::string& s) { return "'" + s + "'"; }
+
+TEST(TruthfulExits, EveryNumericFlagRefusesNanAndValuesOutsideItsConfigKeysRange) {
+  const std::string cal = calibration();
+  int checked = 0;
+  for (const ahrs::io::RunOption& o : ahrs::io::run_option_table()) {
+    if (o.flag.empty() || (o.commands & ahrs::io::kRunCommand) == 0) continue;
+    if (std::holds_alternative<ahrs::io::OptionRef<bool>>(o.binding) ||
+        std::holds_alternative<ahrs::io::OptionRef<std::string>>(o.binding) ||
+        std::holds_alternative<ahrs::io::ChoiceRef>(o.binding)) {
+      continue;
+    }
+    const std::string flag(o.flag);
+    std::vector<std::string> bad = {"nan"};
+    if (o.range.hi < 1e300) bad.push_back("1e300");
+    if (o.range.lo > -1e300) bad.push_back("-1e300");
+    for (const std::string& v : bad) {
+      const Result r = run(q(kAhrs) + " run --serial /dev/nonexistent-ahrs --calibration " +
+                           q(cal) + " " + flag + " " + v);
+      EXPECT_EQ(r.code, 105) << flag << " " << v << "\n" << r.err;
+      EXPECT_NE(r.err.find(flag), std::string::npos) << r.err;
+    }
+    ++checked;
+  }
+  EXPECT_GE(checked, 5);
+  // estimate's --declination-deg has the range of filter.declination_deg.
+  spit(dir() + "/still.csv", "t,ax,ay,az,gx,gy,gz\n0,0,0,9.81,0,0,0\n0.01,0,0,9.81,0,0,0\n");
+  for (const char* v : {"nan", "1e300", "181", "-inf"}) {
+    const Result r = run(q(kAhrs) + " estimate --imu-csv " + q(dir() + "/still.csv") +
+                         " --out /dev/null --declination-deg " + v);
+    EXPECT_EQ(r.code, 105) << v << "\n" << r.err;
+    EXPECT_NE(r.err.find("[-180"), std::string::npos) << r.err;
+  }
+  const Result ok = run(q(kAhrs) + " estimate --imu-csv " + q(dir() + "/still.csv") +
+                        " --out /dev/null --declination-deg -12.5");
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  // --duration -1: refused with a bound a user can read.
+  const Result d = run(q(kAhrs) + " record --serial /dev/x --to /dev/null --duration -1");
+  EXPECT_EQ(d.code, 105) << d.err;
+  EXPECT_LT(d.err.size(), 200u) << d.err;
+}
+
+std::string capture() {
+  const std::string p = dir() + "/truth-cap.bin";
+  const Result r =
+      run(q(kSim) + " --scenario cart --rate 100 --fast --duration 10 --seed 2 --out " + q(p));
+  EXPECT_EQ(r.code, 0) << r.err;
+  return p;
+}
+
+TEST(TruthfulExits, FlagsThatWouldBeIgnoredAreRefused) {
+  const std::string cal = calibration(), cap = capture();
+  const Result speed =
+      run(q(kAhrs) + " replay " + q(cap) + " --calibration " + q(cal) + " --speed 4");
+  EXPECT_NE(speed.code, 0);
+  EXPECT_NE(speed.err.find("--realtime"), std::string::npos) << speed.err;
+  const Result plain =
+      run(q(kAhrs) + " replay " + q(cap) + " --calibration " + q(cal) + " --realtime");
+  EXPECT_EQ(plain.code, 2) << plain.err;
+  EXPECT_NE(plain.err.find("plain bytes"), std::string::npos) << plain.err;
+  EXPECT_EQ(plain.out, "");
+}
+
+/// "ahrs: 8.0 s | ... | 100.0 Hz" of the summary (its first line after the last status line).
+void expect_summary_time_and_rate(const std::string& err, double min_s, double hz) {
+  const std::regex line(R"(ahrs: ([0-9.]+) s \| samples [^\n]*\| ([0-9.]+) Hz)");
+  std::smatch last;
+  for (std::sregex_iterator it(err.begin(), err.end(), line), end; it != end; ++it) last = *it;
+  ASSERT_FALSE(last.empty()) << err;
+  EXPECT_GE(std::stod(last[1]), min_s) << err;
+  EXPECT_NEAR(std::stod(last[2]), hz, 0.1 * hz) << err;
+}
+
+TEST(TruthfulExits, AReplaySummaryGivesTheLogsTimeAndRate) {
+  const std::string cal = calibration(), cap = capture();
+  const Result r =
+      run(q(kAhrs) + " replay " + q(cap) + " --calibration " + q(cal) + " --out /dev/null");
+  ASSERT_EQ(r.code, 0) << r.err;
+  expect_summary_time_and_rate(r.err, 7.0, 100.0);  // 10 s minus the 2 s still start-up
+}
+
+/// The simulated board for `board_s` on a pty; `ahrs ARGS --serial PTY`.
+Result live(const std::string& args, const char* board_s) {
+  const std::string sim_err = dir() + "/truth-sim.err";
+  const pid_t sim =
+      spawn({kSim, "--scenario", "cart", "--rate", "100", "--duration", board_s, "--out", "pty"},
+            sim_err);
+  const std::string pty = wait_for_pty(sim_err);
+  EXPECT_FALSE(pty.empty()) << slurp(sim_err);
+  Result r = run(q(kAhrs) + " " + args + " --serial " + q(pty));
+  (void)wait_exit(sim);
+  return r;
+}
+
+TEST(TruthfulExits, ALinkLostBeforeTheEndOfDurationIsAnErrorAndTheSummaryCountsTheOutage) {
+  const std::string cal = calibration();
+  const Result r = live(
+      "run --calibration " + q(cal) + " --out /dev/null --status-interval 0 --duration 4.5", "2.5");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("the link was down at the end of the run, for the last"), std::string::npos)
+      << r.err;
+  // The outage that is still going on is counted: about 2 s without link, not 0.0.
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.err, m, std::regex(R"(drop-outs, ([0-9.]+) s without link)")))
+      << r.err;
+  EXPECT_GT(std::stod(m[1]), 1.0) << r.err;
+  // --status-interval 0: the summary still gives the rate (mean over the run, not 0.0 Hz).
+  const std::regex hz(R"(\| ([0-9.]+) Hz)");
+  ASSERT_TRUE(std::regex_search(r.err, m, hz)) << r.err;
+  EXPECT_GT(std::stod(m[1]), 20.0) << r.err;
+}
+
+TEST(TruthfulExits, RecordSaysNothingAboutAGyroNull) {
+  const Result r = live("record --to /dev/null --duration 2", "3");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err.find("gyro null"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("still start-up"), std::string::npos) << r.err;
+}
+
+TEST(TruthfulExits, ARecordingThatCannotBeCreatedPrintsNoCsvHeader) {
+  const Result r = live(
+      "run --calibration " + q(calibration()) + " --record /nonexistent-ahrs/x.log --duration 2",
+      "3");
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.err.find("/nonexistent-ahrs/x.log: cannot create"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "");
+}
+
+}  // namespace
