@@ -141,10 +141,16 @@ host::Error ImuCsvReader::fail(std::size_t line, const std::string& what) const 
 bool ImuCsvReader::read_line() {
   Stream& s = *stream_;
   while (true) {
-    const std::size_t nl = s.buf.find('\n', s.pos);
+    // A line ends at "\n", "\r\n" or a lone "\r" (old Mac files: CR-only line endings).
+    const std::size_t nl = s.buf.find_first_of("\r\n", s.pos);
     if (nl != std::string::npos) {
+      const bool cr = s.buf[nl] == '\r';
+      if (cr && nl + 1 == s.buf.size() && !s.eof) {  // is a '\n' next? read on to see
+        (void)s.fill();
+        continue;
+      }
       line_view_ = std::string_view(s.buf).substr(s.pos, nl - s.pos);
-      s.pos = nl + 1;
+      s.pos = nl + 1 + (cr && nl + 1 < s.buf.size() && s.buf[nl + 1] == '\n' ? 1 : 0);
       ++line_no_;
       return true;
     }

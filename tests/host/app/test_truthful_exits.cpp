@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <regex>
 #include <string>
@@ -58,6 +59,25 @@ TEST(TruthfulExits, EveryNumericFlagRefusesNanAndValuesOutsideItsConfigKeysRange
   const Result d = run(q(kAhrs) + " record --serial /dev/x --to /dev/null --duration -1");
   EXPECT_EQ(d.code, 105) << d.err;
   EXPECT_LT(d.err.size(), 200u) << d.err;
+}
+
+TEST(TruthfulExits, CrOnlyLineEndingsAreLineEnds) {
+  std::string rows = "t,ax,ay,az,gx,gy,gz";
+  for (int i = 0; i < 300; ++i) rows += "\r" + std::to_string(i * 0.01) + ",0,0,9.81,0,0,0";
+  for (const char* eol : {"\r", "\r\n"}) {
+    std::string text = rows + "\r";
+    if (std::string(eol) == "\r\n") {
+      text.clear();
+      for (char c : rows + "\r") text += c == '\r' ? std::string("\r\n") : std::string(1, c);
+    }
+    spit(dir() + "/cr.csv", text);
+    const Result r = run(q(kAhrs) + " estimate --imu-csv " + q(dir() + "/cr.csv") + " --out " +
+                         q(dir() + "/cr-out.csv"));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find(": 300 rows"), std::string::npos) << r.err;
+    const std::string out = slurp(dir() + "/cr-out.csv");
+    EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 301);
+  }
 }
 
 std::string capture() {
