@@ -6,6 +6,7 @@
 // value, or an output that is the same file as the input; 3 output cannot be written (an existing
 // output file is then left as it was); CLI11's own codes (>100) for malformed command lines.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <numbers>
 #include <optional>
@@ -33,18 +34,63 @@ struct EstimateOptions {
 
 constexpr Failure fail{"estimate"};
 
-/// Reads every row into `on_row`; a bad input drops the output (an existing file of that name
-/// stays as it was) and fails (1).
+/// The time column in seconds, or a unit mistake: an IMU samples faster than 1 Hz, so a median
+/// step of kMaxPlausibleStep_s or more over the first kSteps steps is milliseconds (or
+/// microseconds) taken for seconds, which would give a gap and a re-initialisation per row.
+class TimeUnitCheck {
+ public:
+  static constexpr std::size_t kSteps = 16;
+  static constexpr double kMaxPlausibleStep_s = 1.0;
+
+  /// Empty while plausible; else the message (checked once kSteps steps are in, or at the end).
+  std::string add(double t_s, bool at_end) {
+    if (!at_end && std::isfinite(t_s)) {
+      if (have_last_ && steps_.size() < kSteps) steps_.push_back(t_s - last_t_s_);
+      last_t_s_ = t_s;
+      have_last_ = true;
+    }
+    if (checked_ || (steps_.size() < kSteps && !at_end) || steps_.size() < 2) return {};
+    checked_ = true;
+    std::vector<double> sorted = steps_;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double median_s = sorted[sorted.size() / 2];
+    if (median_s < kMaxPlausibleStep_s) return {};
+    char what[200];
+    std::snprintf(what, sizeof what,
+                  "the median time step of the first %zu rows is %g s: the time column looks "
+                  "like milliseconds or microseconds; t must be in seconds",
+                  steps_.size() + 1, median_s);
+    return what;
+  }
+
+ private:
+  std::vector<double> steps_;
+  double last_t_s_ = 0.0;
+  bool have_last_ = false;
+  bool checked_ = false;
+};
+
+/// Reads every row into `on_row`; a bad input (or a time column not in seconds) drops the
+/// output (an existing file of that name stays as it was) and fails (1).
 template <typename OnRow>
-void read_rows(eval::ImuCsvReader& reader, eval::AttitudeCsvWriter& writer, OnRow&& on_row) {
+void read_rows(const std::string& path, eval::ImuCsvReader& reader,
+               eval::AttitudeCsvWriter& writer, OnRow&& on_row) {
   eval::ImuCsvRow row;
+  TimeUnitCheck unit;
+  std::size_t rows = 0;
   while (true) {
     host::Expected<bool> got = reader.next(row);
     if (!got) {
       writer.abandon();
       fail(1, got.error());
     }
+    const std::string bad_unit = unit.add(row.t_s, !*got);
+    if (!bad_unit.empty()) {
+      writer.abandon();
+      fail(1, host::Error::at(StatusCode::kInvalidArgument, path, rows + 1, "", bad_unit));
+    }
     if (!*got) return;
+    ++rows;
     on_row(row);
   }
 }
@@ -86,7 +132,7 @@ void run_estimate(const EstimateOptions& o) {
   if (eval::is_offline(o.filter)) {
     // The smoother needs the whole file before its first output row.
     eval::SmootherRunner runner(cfg, frame);
-    read_rows(reader, writer, [&](const eval::ImuCsvRow& row) { runner.add(row); });
+    read_rows(o.imu_csv, reader, writer, [&](const eval::ImuCsvRow& row) { runner.add(row); });
     runner.finish();
     for (std::size_t i = 0; i < runner.rows(); ++i) write(runner.row(i));
     if (auto s = writer.close(); !s) fail(3, s.error());
@@ -94,7 +140,7 @@ void run_estimate(const EstimateOptions& o) {
     return;
   }
   eval::FilterRunner runner(*est::AnyFilter::make(o.filter, cfg), frame);
-  read_rows(reader, writer, [&](const eval::ImuCsvRow& row) { write(runner.step(row)); });
+  read_rows(o.imu_csv, reader, writer, [&](const eval::ImuCsvRow& row) { write(runner.step(row)); });
   if (auto s = writer.close(); !s) fail(3, s.error());
   print_summary(o, reader, runner.stats(), runner.filter().counters());
 }

@@ -80,6 +80,28 @@ TEST(TruthfulExits, CrOnlyLineEndingsAreLineEnds) {
   }
 }
 
+TEST(TruthfulExits, TimeInMillisecondsIsRefusedWithTheReason) {
+  std::string ms = "t,ax,ay,az,gx,gy,gz\n", s = ms;
+  for (int i = 0; i < 500; ++i) {
+    ms += std::to_string(i * 10) + ",0,0,9.81,0,0,0\n";
+    s += std::to_string(i * 0.01) + ",0,0,9.81,0,0,0\n";
+  }
+  spit(dir() + "/ms.csv", ms);
+  spit(dir() + "/s.csv", s);
+  spit(dir() + "/ms-out.csv", "precious\n");
+  const Result r = run(q(kAhrs) + " estimate --imu-csv " + q(dir() + "/ms.csv") + " --out " +
+                       q(dir() + "/ms-out.csv"));
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("ms.csv:17: the median time step of the first 17 rows is 10 s"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("milliseconds"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(dir() + "/ms-out.csv"), "precious\n");
+  const Result ok =
+      run(q(kAhrs) + " estimate --imu-csv " + q(dir() + "/s.csv") + " --out /dev/null");
+  EXPECT_EQ(ok.code, 0) << ok.err;
+}
+
 std::string capture() {
   const std::string p = dir() + "/truth-cap.bin";
   const Result r =
