@@ -102,6 +102,26 @@ TEST(TruthfulExits, TimeInMillisecondsIsRefusedWithTheReason) {
   EXPECT_EQ(ok.code, 0) << ok.err;
 }
 
+TEST(TruthfulExits, TheScenarioFileRefusesNegativeTimesAndMisspelledKeysWithFileLineKey) {
+  struct Case {
+    std::string toml, says;
+  };
+  const std::vector<Case> cases = {
+      {"scenario = \"still\"\n[still]\nduration_s = -5\n",
+       "sc.toml:3: still.duration_s: value -5 out of range"},
+      {"scenario = \"cart\"\n[cart]\nlead_in_s = -1\n", "sc.toml:3: cart.lead_in_s: value -1"},
+      {"scenario = \"cart\"\n\n[cart]\nradius = 3\n", "sc.toml:4: cart.radius: unknown key"},
+  };
+  for (const Case& c : cases) {
+    spit(dir() + "/sc.toml", c.toml);
+    const Result r = run("cd " + q(dir()) + " && timeout -s KILL 20 " + q(kSim) +
+                         " --scenario-file sc.toml --fast --out sc.bin");
+    EXPECT_NE(r.code, 0) << c.toml;
+    EXPECT_NE(r.code, 137) << "ran on: " << c.toml;
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << r.err;
+  }
+}
+
 std::string capture() {
   const std::string p = dir() + "/truth-cap.bin";
   const Result r =

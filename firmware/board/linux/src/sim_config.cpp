@@ -136,18 +136,19 @@ Expected<void> read_failure_classes(const TomlTable& root, sim::ScenarioConfig& 
                           .and_then([&] { return t.get("peak_dps", sc.burst_peak_dps); })
                           .and_then([&] { return t.get("burst_s", sc.burst_s, kPositive); })
                           .and_then([&] { return t.get("rest_s", sc.burst_rest_s, kNonNegative); })
-                          .and_then([&] { return t.get("lead_in_s", sc.lead_in_s); });
+                          .and_then([&] { return t.get("lead_in_s", sc.lead_in_s, kNonNegative); });
                     })
       .and_then([&] {
-        return read_table(root, "carried_magnet",
-                          {"start_s", "duration_s", "fraction", "lead_in_s", "lead_out_s"},
-                          [&](const TomlTable& t) {
-                            return t.get("start_s", sc.magnet_start_s)
-                                .and_then([&] { return t.get("duration_s", sc.magnet_s); })
-                                .and_then([&] { return t.get("fraction", sc.magnet_fraction); })
-                                .and_then([&] { return t.get("lead_in_s", sc.lead_in_s); })
-                                .and_then([&] { return t.get("lead_out_s", sc.lead_out_s); });
-                          });
+        return read_table(
+            root, "carried_magnet",
+            {"start_s", "duration_s", "fraction", "lead_in_s", "lead_out_s"},
+            [&](const TomlTable& t) {
+              return t.get("start_s", sc.magnet_start_s, kNonNegative)
+                  .and_then([&] { return t.get("duration_s", sc.magnet_s, kNonNegative); })
+                  .and_then([&] { return t.get("fraction", sc.magnet_fraction); })
+                  .and_then([&] { return t.get("lead_in_s", sc.lead_in_s, kNonNegative); })
+                  .and_then([&] { return t.get("lead_out_s", sc.lead_out_s, kNonNegative); });
+            });
       })
       .and_then([&] {
         return read_table(
@@ -155,9 +156,9 @@ Expected<void> read_failure_classes(const TomlTable& root, sim::ScenarioConfig& 
             [&](const TomlTable& t) {
               return t.get("period_s", sc.tap_period_s, Range{0.01, 1e308, /*lo_open=*/true})
                   .and_then([&] { return t.get("accel_mps2", sc.tap_mps2); })
-                  .and_then([&] { return t.get("duration_s", sc.tapping_s); })
-                  .and_then([&] { return t.get("lead_in_s", sc.lead_in_s); })
-                  .and_then([&] { return t.get("lead_out_s", sc.lead_out_s); });
+                  .and_then([&] { return t.get("duration_s", sc.tapping_s, kNonNegative); })
+                  .and_then([&] { return t.get("lead_in_s", sc.lead_in_s, kNonNegative); })
+                  .and_then([&] { return t.get("lead_out_s", sc.lead_out_s, kNonNegative); });
             });
       });
 }
@@ -165,18 +166,19 @@ Expected<void> read_failure_classes(const TomlTable& root, sim::ScenarioConfig& 
 Expected<void> read_motion(const TomlTable& root, sim::ScenarioConfig& sc) {
   return read_table(root, "still", {"duration_s", "roll_deg", "pitch_deg"},
                     [&](const TomlTable& t) {
-                      return t.get("duration_s", sc.still_duration_s)
+                      return t.get("duration_s", sc.still_duration_s, kPositive)
                           .and_then([&] { return t.get("roll_deg", sc.still_roll_deg); })
                           .and_then([&] { return t.get("pitch_deg", sc.still_pitch_deg); });
                     })
       .and_then([&] {
-        return read_table(root, "turn", {"rate_dps", "angle_deg", "lead_in_s", "lead_out_s"},
-                          [&](const TomlTable& t) {
-                            return t.get("rate_dps", sc.turn_rate_dps)
-                                .and_then([&] { return t.get("angle_deg", sc.turn_angle_deg); })
-                                .and_then([&] { return t.get("lead_in_s", sc.lead_in_s); })
-                                .and_then([&] { return t.get("lead_out_s", sc.lead_out_s); });
-                          });
+        return read_table(
+            root, "turn", {"rate_dps", "angle_deg", "lead_in_s", "lead_out_s"},
+            [&](const TomlTable& t) {
+              return t.get("rate_dps", sc.turn_rate_dps)
+                  .and_then([&] { return t.get("angle_deg", sc.turn_angle_deg); })
+                  .and_then([&] { return t.get("lead_in_s", sc.lead_in_s, kNonNegative); })
+                  .and_then([&] { return t.get("lead_out_s", sc.lead_out_s, kNonNegative); });
+            });
       })
       .and_then([&] {
         return read_table(
@@ -186,9 +188,9 @@ Expected<void> read_motion(const TomlTable& root, sim::ScenarioConfig& sc) {
             [&](const TomlTable& t) {
               return t.get("radius_m", sc.radius_m, kPositive)
                   .and_then([&] { return t.get("speed_mps", sc.speed_mps, kPositive); })
-                  .and_then([&] { return t.get("ramp_s", sc.ramp_s); })
-                  .and_then([&] { return t.get("lead_in_s", sc.lead_in_s); })
-                  .and_then([&] { return t.get("lead_out_s", sc.lead_out_s); })
+                  .and_then([&] { return t.get("ramp_s", sc.ramp_s, kNonNegative); })
+                  .and_then([&] { return t.get("lead_in_s", sc.lead_in_s, kNonNegative); })
+                  .and_then([&] { return t.get("lead_out_s", sc.lead_out_s, kNonNegative); })
                   .and_then([&] { return t.get("roll_jitter_deg", sc.roll_jitter_deg); })
                   .and_then([&] { return t.get("pitch_jitter_deg", sc.pitch_jitter_deg); });
             });
