@@ -71,11 +71,24 @@ std::vector<std::string_view> child_sections(std::string_view section) {
   return out;
 }
 
+// A text option set to "" is not given (the reference in docs/host.md writes `serial = ""` and
+// `can = ""`, and must load as written).
+bool given_in(const TomlTable& t, std::string_view name, std::string_view section, RunOptions& o) {
+  if (!t.has(name)) return false;
+  for (const RunOption& opt : run_option_table()) {
+    if (opt.section != section || opt.name != name) continue;
+    if (const auto* text = std::get_if<OptionRef<std::string>>(&opt.binding)) {
+      return !(*text)(o).empty();
+    }
+  }
+  return true;
+}
+
 // Two options of the table that exclude each other, both given: an error at the later one.
-Expected<void> check_exclusive(const TomlTable& t) {
+Expected<void> check_exclusive(const TomlTable& t, RunOptions& o) {
   for (const RunOption& opt : run_option_table()) {
     if (opt.section != t.key() || opt.excludes.empty()) continue;
-    if (!t.has(opt.name) || !t.has(opt.excludes)) continue;
+    if (!given_in(t, opt.name, t.key(), o) || !given_in(t, opt.excludes, t.key(), o)) continue;
     const std::string_view at =
         t.line_of(opt.excludes) > t.line_of(opt.name) ? opt.excludes : opt.name;
     return t.error(
@@ -97,7 +110,7 @@ Expected<void> apply_table(const TomlTable& t, const std::string& base_dir, RunO
     if (opt.section != t.key()) continue;
     if (auto s = read_option(opt, t, base_dir, o); !s) return s;
   }
-  if (auto s = check_exclusive(t); !s) return s;
+  if (auto s = check_exclusive(t, o); !s) return s;
   for (std::string_view child : children) {
     auto sub = t.table(child);
     if (!sub) return sub.error();

@@ -164,10 +164,24 @@ host::Expected<void> RecordWriter::close() { return file_.commit(); }
 
 // ---------------------------------------------------------------------------------------------
 
-host::Expected<sockaddr_in> parse_udp_target(std::string_view text) {
+std::uint16_t UdpTarget::port() const {
+  if (family() == AF_INET6) return ntohs(reinterpret_cast<const sockaddr_in6*>(&addr)->sin6_port);
+  return ntohs(reinterpret_cast<const sockaddr_in*>(&addr)->sin_port);
+}
+
+host::Expected<UdpTarget> parse_udp_target(std::string_view text) {
   std::string host = "127.0.0.1";
   std::string_view port_text = text;
-  if (const std::size_t colon = text.rfind(':'); colon != std::string_view::npos) {
+  const auto bad = [&] {
+    return host::Error{"bad UDP target '" + std::string(text) +
+                       "' (expected HOST:PORT, [IPV6]:PORT or PORT; PORT 1..65535)"};
+  };
+  if (!text.empty() && text.front() == '[') {  // [::1]:5005
+    const std::size_t close = text.find("]:");
+    if (close == std::string_view::npos || close < 2) return bad();
+    host.assign(text.substr(1, close - 1));
+    port_text = text.substr(close + 2);
+  } else if (const std::size_t colon = text.rfind(':'); colon != std::string_view::npos) {
     if (colon > 0) host.assign(text.substr(0, colon));
     port_text = text.substr(colon + 1);
   }
@@ -175,22 +189,21 @@ host::Expected<sockaddr_in> parse_udp_target(std::string_view text) {
   auto r = std::from_chars(port_text.data(), port_text.data() + port_text.size(), port);
   if (port_text.empty() || r.ec != std::errc{} || r.ptr != port_text.data() + port_text.size() ||
       port == 0 || port > 65535) {
-    return host::Error{"bad UDP target '" + std::string(text) +
-                       "' (expected HOST:PORT, PORT 1..65535)"};
+    return bad();
   }
   addrinfo hints{};
-  hints.ai_family = AF_INET;
+  hints.ai_family = AF_UNSPEC;
   hints.ai_socktype = SOCK_DGRAM;
   addrinfo* res = nullptr;
-  const int rc = ::getaddrinfo(host.c_str(), nullptr, &hints, &res);
+  const int rc = ::getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &res);
   if (rc != 0 || res == nullptr) {
     return host::Error{StatusCode::kNotFound,
                        "cannot resolve UDP host '" + host + "': " + ::gai_strerror(rc)};
   }
-  sockaddr_in out{};
-  std::memcpy(&out, res->ai_addr, sizeof out);
+  UdpTarget out;
+  std::memcpy(&out.addr, res->ai_addr, res->ai_addrlen);
+  out.len = static_cast<socklen_t>(res->ai_addrlen);
   ::freeaddrinfo(res);
-  out.sin_port = htons(static_cast<std::uint16_t>(port));
   return out;
 }
 
@@ -202,7 +215,7 @@ host::Expected<void> UdpSender::open(std::string_view target, UdpFormat format) 
   auto addr = parse_udp_target(target);
   if (!addr) return addr.error();
   addr_ = *addr;
-  fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  fd_ = ::socket(addr_.family(), SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd_ < 0) {
     return host::Error{StatusCode::kUnavailable,
                        std::string("cannot create a UDP socket: ") + std::strerror(errno)};
@@ -215,7 +228,7 @@ void UdpSender::send(const AttitudeRecord& r) {
   line_.clear();
   std::visit([&](auto f) { f.append(r, seq_, line_); }, format_);
   const ssize_t n = ::sendto(fd_, line_.data(), line_.size(), 0,
-                             reinterpret_cast<const sockaddr*>(&addr_), sizeof addr_);
+                             reinterpret_cast<const sockaddr*>(&addr_.addr), addr_.len);
   ++seq_;
   if (n == static_cast<ssize_t>(line_.size())) {
     ++sent_;

@@ -122,6 +122,24 @@ TEST(TruthfulExits, TheScenarioFileRefusesNegativeTimesAndMisspelledKeysWithFile
   }
 }
 
+TEST(TruthfulExits, TheConfigReferenceInDocsHostMdLoadsAsWritten) {
+  const std::string doc = slurp(std::string(AHRS_SOURCE_DIR) + "/docs/host.md");
+  const std::string begin = "<!-- config-reference: begin";
+  const std::size_t at = doc.find("```toml\n", doc.find(begin));
+  ASSERT_NE(at, std::string::npos);
+  const std::size_t from = at + 8;
+  spit(dir() + "/reference.toml", doc.substr(from, doc.find("```", from) - from));
+  // As written it has no input, so `run` stops there (exit 2) and not at a key of the file.
+  const Result r = run(q(kAhrs) + " run --config " + q(dir() + "/reference.toml"));
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("no input: give --serial DEV or --can IFACE"), std::string::npos) << r.err;
+  // With the input filled in, the file is complete: the next thing missing is the device.
+  const Result dev = run(q(kAhrs) + " run --config " + q(dir() + "/reference.toml") +
+                         " --serial /dev/nonexistent-ahrs --calibration " + q(calibration()));
+  EXPECT_EQ(dev.code, 1) << dev.err;
+  EXPECT_NE(dev.err.find("/dev/nonexistent-ahrs: no such device"), std::string::npos) << dev.err;
+}
+
 std::string capture() {
   const std::string p = dir() + "/truth-cap.bin";
   const Result r =

@@ -78,17 +78,30 @@ TEST(Output, UdpDatagramLayout) {
   EXPECT_EQ(seq, 7u);
 }
 
+std::uint32_t ipv4_of(const UdpTarget& t) {
+  EXPECT_EQ(t.family(), AF_INET);
+  return ntohl(reinterpret_cast<const sockaddr_in*>(&t.addr)->sin_addr.s_addr);
+}
+
 TEST(Output, UdpTargetParsing) {
   auto a = parse_udp_target("5005");
   ASSERT_TRUE(a.ok());
-  EXPECT_EQ(ntohs(a->sin_port), 5005);
-  EXPECT_EQ(ntohl(a->sin_addr.s_addr), INADDR_LOOPBACK);
+  EXPECT_EQ(a->port(), 5005);
+  EXPECT_EQ(ipv4_of(*a), INADDR_LOOPBACK);
   a = parse_udp_target(":6000");
   ASSERT_TRUE(a.ok());
-  EXPECT_EQ(ntohs(a->sin_port), 6000);
+  EXPECT_EQ(a->port(), 6000);
   a = parse_udp_target("127.0.0.2:7000");
   ASSERT_TRUE(a.ok());
-  EXPECT_EQ(ntohl(a->sin_addr.s_addr), 0x7F000002u);
+  EXPECT_EQ(ipv4_of(*a), 0x7F000002u);
+  // Bracketed IPv6 (issue 12: "[::1]:5005" could not be resolved).
+  a = parse_udp_target("[::1]:5005");
+  ASSERT_TRUE(a.ok()) << a.error();
+  EXPECT_EQ(a->family(), AF_INET6);
+  EXPECT_EQ(a->port(), 5005);
+  EXPECT_TRUE(IN6_IS_ADDR_LOOPBACK(&reinterpret_cast<const sockaddr_in6*>(&a->addr)->sin6_addr));
+  EXPECT_FALSE(parse_udp_target("[::1]").ok());
+  EXPECT_FALSE(parse_udp_target("[]:5005").ok());
   EXPECT_FALSE(parse_udp_target("127.0.0.1:0").ok());
   EXPECT_FALSE(parse_udp_target("127.0.0.1:99999").ok());
   EXPECT_FALSE(parse_udp_target("host:").ok());
@@ -133,6 +146,28 @@ TEST(Output, UdpSenderDeliversOneDatagramPerRecordToLoopback) {
       }
     }
   }
+  ::close(rx);
+}
+
+TEST(Output, UdpSenderDeliversToIpv6Loopback) {
+  const int rx = ::socket(AF_INET6, SOCK_DGRAM, 0);
+  ASSERT_GE(rx, 0);
+  sockaddr_in6 addr{};
+  addr.sin6_family = AF_INET6;
+  addr.sin6_addr = in6addr_loopback;
+  ASSERT_EQ(::bind(rx, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0) << "no ::1";
+  socklen_t len = sizeof addr;
+  ASSERT_EQ(::getsockname(rx, reinterpret_cast<sockaddr*>(&addr), &len), 0);
+  UdpSender tx;
+  const auto opened =
+      tx.open("[::1]:" + std::to_string(ntohs(addr.sin6_port)), UdpFormat{BinaryFormat{}});
+  ASSERT_TRUE(opened.ok()) << opened.error();
+  tx.send(sample_record());
+  EXPECT_EQ(tx.sent(), 1u);
+  pollfd p{rx, POLLIN, 0};
+  ASSERT_EQ(::poll(&p, 1, 2000), 1);
+  char buf[2048];
+  EXPECT_EQ(::recv(rx, buf, sizeof buf, 0), static_cast<ssize_t>(kUdpDatagramBytes));
   ::close(rx);
 }
 

@@ -156,8 +156,17 @@ class RecordWriter {
   std::string line_;
 };
 
-/// Parses "HOST:PORT", ":PORT" or "PORT" (host defaults to 127.0.0.1; numeric IPv4 or a name).
-host::Expected<sockaddr_in> parse_udp_target(std::string_view text);
+/// Where UDP datagrams go: an IPv4 or IPv6 socket address.
+struct UdpTarget {
+  sockaddr_storage addr{};
+  socklen_t len = 0;
+  [[nodiscard]] int family() const { return addr.ss_family; }
+  [[nodiscard]] std::uint16_t port() const;  ///< host byte order
+};
+
+/// Parses "HOST:PORT", "[IPV6]:PORT", ":PORT" or "PORT" (host defaults to 127.0.0.1; numeric
+/// IPv4, numeric IPv6 in brackets, or a name).
+host::Expected<UdpTarget> parse_udp_target(std::string_view text);
 
 /// Sends one datagram per record. Send errors (no listener: ECONNREFUSED) are counted, not fatal.
 class UdpSender {
@@ -178,7 +187,7 @@ class UdpSender {
  private:
   int fd_ = -1;
   UdpFormat format_{};
-  sockaddr_in addr_{};
+  UdpTarget addr_{};
   std::uint32_t seq_ = 0;
   std::uint64_t sent_ = 0;
   std::uint64_t errors_ = 0;
