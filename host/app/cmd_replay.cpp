@@ -14,6 +14,7 @@ struct ReplayState {
   bool realtime = false;
   double speed = 1.0;
   std::string interface;
+  std::string format;
   bool no_progress = false;
 };
 }  // namespace
@@ -35,6 +36,10 @@ void add_replay_command(CLI::App& app) {
   cmd->add_option("--speed", state->speed, "With --realtime: time scale (2 = twice as fast)")
       ->check(finite_range(0.001, 1000.0))
       ->needs(realtime);  // without --realtime it would be ignored: refused instead
+  cmd->add_option("--input-format", state->format,
+                  "The log's format, when detecting it from its first lines is not wanted: raw, "
+                  "candump or plain")
+      ->check(CLI::IsMember({"raw", "candump", "plain"}));
   cmd->add_option("--interface", state->interface,
                   "candump logs: only frames of this interface (default: all)");
   cmd->add_flag("--no-progress", state->no_progress, "No progress bar even on a terminal");
@@ -54,6 +59,7 @@ void add_replay_command(CLI::App& app) {
     cfg.log.realtime = state->realtime;
     cfg.log.speed = state->speed;
     cfg.log.candump_interface = state->interface;
+    cfg.log.format = state->format;
     cfg.line_buffered = state->realtime;
     auto session = open_session(fail, cfg, fl, o);
     const bool progress = !state->no_progress && ::isatty(STDERR_FILENO) == 1;

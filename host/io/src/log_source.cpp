@@ -47,17 +47,18 @@ class LogSource final : public FrameSource {
     }
     gzbuffer(gz_, 256 * 1024);
     if (!fill()) return read_error();
-    // Detect the format from the first line.
     const std::string_view head(buf_.data() + pos_, end_ - pos_);
-    const std::string_view first = head.substr(0, head.find('\n'));
-    if (first.substr(0, kRawLogMagic.size()) == kRawLogMagic) {
+    if (options.format.empty()) {
+      kind_ = detect_log_format(head);
+    } else if (options.format == "raw") {
       kind_ = SourceKind::kRawLog;
+    } else if (options.format == "candump") {
+      kind_ = SourceKind::kCandumpLog;
+    } else if (options.format == "plain") {
+      kind_ = SourceKind::kPlainBytes;
     } else {
-      CandumpRecord rec;
-      kind_ = !first.empty() && first.front() == '(' &&
-                      parse_candump_line(first, rec) != CandumpParse::kMalformed
-                  ? SourceKind::kCandumpLog
-                  : SourceKind::kPlainBytes;
+      return host::Error{"--input-format: unknown format '" + options.format +
+                         "' (valid: raw, candump, plain)"};
     }
     return {};
   }
@@ -248,6 +249,33 @@ class LogSource final : public FrameSource {
 };
 
 }  // namespace
+
+SourceKind detect_log_format(std::string_view head) {
+  constexpr int kLinesLooked = 64;  // a few lines suffice; a bad first line does not decide
+  int raw = 0, candump = 0, looked = 0;
+  while (!head.empty() && looked < kLinesLooked) {
+    const std::size_t nl = head.find('\n');
+    if (nl == std::string_view::npos && head.size() >= kReadBlock) break;  // no line end
+    std::string_view line = head.substr(0, nl);
+    head = nl == std::string_view::npos ? std::string_view{} : head.substr(nl + 1);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (line.substr(0, kRawLogMagic.size()) == kRawLogMagic) return SourceKind::kRawLog;
+    if (line.empty() || line.front() == '#') continue;
+    ++looked;
+    CandumpRecord rec;
+    RawLogLine raw_line;
+    if (line.front() == '(' && parse_candump_line(line, rec) != CandumpParse::kMalformed) {
+      ++candump;
+    } else if (parse_raw_log_line(line, raw_line)) {
+      ++raw;
+    }
+  }
+  // The lines of one kind must be most of those looked at: a byte capture can hold a line that
+  // happens to parse.
+  if (candump > 0 && 2 * candump > looked) return SourceKind::kCandumpLog;
+  if (raw > 0 && 2 * raw > looked) return SourceKind::kRawLog;
+  return SourceKind::kPlainBytes;
+}
 
 host::Expected<std::unique_ptr<FrameSource>> open_log_source(const std::string& path,
                                                              const LogOptions& options) {

@@ -7,12 +7,16 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <regex>
+#include <span>
 #include <string>
 #include <variant>
 
+#include "ahrs/can_layout.hpp"
 #include "ahrs/io/options.hpp"
+#include "ahrs/io/raw_log.hpp"
 #include "cli_util.hpp"
 
 namespace {
@@ -177,6 +181,65 @@ TEST(TruthfulExits, AReplaySummaryGivesTheLogsTimeAndRate) {
       run(q(kAhrs) + " replay " + q(cap) + " --calibration " + q(cal) + " --out /dev/null");
   ASSERT_EQ(r.code, 0) << r.err;
   expect_summary_time_and_rate(r.err, 7.0, 100.0);  // 10 s minus the 2 s still start-up
+}
+
+TEST(TruthfulExits, LogFormatsAreDetectedFromMoreThanTheFirstLineOrForced) {
+  const std::string cal = calibration(), cap = capture();
+  // A raw log of the capture, in chunks of 64 bytes 10 ms apart.
+  const std::string bytes = slurp(cap);
+  {
+    ahrs::io::RawLogWriter w;
+    ASSERT_TRUE(w.open(dir() + "/det.log", "source=test").ok());
+    for (std::size_t i = 0; i < bytes.size(); i += 64) {
+      const std::string chunk = bytes.substr(i, 64);
+      ASSERT_TRUE(w.write(1700000000000000LL + static_cast<std::int64_t>(i) * 100,
+                          std::span<const char>(chunk.data(), chunk.size()))
+                      .ok());
+    }
+    ASSERT_TRUE(w.close().ok());
+  }
+  const std::string raw = slurp(dir() + "/det.log");
+  const std::string body = raw.substr(raw.find('\n') + 1);
+  // A candump log: sample sets of the CAN layout.
+  std::string can;
+  const ahrs::CanLayout layout{};
+  for (std::uint16_t c = 0; c < 400; ++c) {
+    ahrs::RawSample smp;
+    for (auto& code : smp.codes) code = 32768;
+    smp[ahrs::Channel::kAccelZ] = 45862;
+    const long long t_us = 1700000000000000LL + 10000LL * c;
+    for (const auto& fr : ahrs::pack_sample(layout, smp, c)) {
+      char line[96];
+      int n = std::snprintf(line, sizeof line, "(%lld.%06lld) vcan0 %03X#", t_us / 1000000,
+                            t_us % 1000000, fr.id);
+      for (int i = 0; i < fr.dlc; ++i)
+        n += std::snprintf(line + n, sizeof line - n, "%02X", fr.data[i]);
+      can += std::string(line) + "\n";
+    }
+  }
+  struct Case {
+    std::string name, text, flags, kind;
+  };
+  const std::vector<Case> cases = {
+      {"raw-no-header.log", body, "", "raw log"},
+      {"raw-blank.log", "\n" + body, "", "raw log"},
+      {"raw-garbage-first.log", "garbage line\n" + body, "", "raw log"},
+      {"can-blank.candump", "\n" + can, "", "candump log"},
+      {"can-comment.candump", "# captured on the bench\n" + can, "", "candump log"},
+      {"can-malformed.candump", "(17000 vcan0 nonsense\n" + can, "", "candump log"},
+      {"forced.candump", "junk\njunk\njunk\n" + can, "--input-format candump", "candump log"},
+  };
+  for (const Case& c : cases) {
+    spit(dir() + "/" + c.name, c.text);
+    const Result r = run(q(kAhrs) + " replay " + q(dir() + "/" + c.name) + " --calibration " +
+                         q(cal) + " --out /dev/null " + c.flags);
+    EXPECT_EQ(r.code, 0) << c.name << "\n" << r.err;
+    EXPECT_EQ(r.err.find("no sample frames"), std::string::npos) << c.name << "\n" << r.err;
+  }
+  // Forcing the wrong format finds nothing: the flag is obeyed.
+  const Result wrong = run(q(kAhrs) + " replay " + q(dir() + "/raw-no-header.log") +
+                           " --calibration " + q(cal) + " --out /dev/null --input-format candump");
+  EXPECT_EQ(wrong.code, 1) << wrong.err;
 }
 
 /// The simulated board for `board_s` on a pty; `ahrs ARGS --serial PTY`.

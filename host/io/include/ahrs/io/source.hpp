@@ -97,9 +97,20 @@ struct LogOptions {
   bool realtime = false;          ///< pace by the recorded receive times
   double speed = 1.0;             ///< with realtime: time scale (2 = twice as fast)
   std::string candump_interface;  ///< candump logs: only this interface ("" = all)
+  /// "" (detect), "raw", "candump" or "plain": the log's format, forced.
+  std::string format;
 };
 
-/// Opens a recorded log (format auto-detected). Errors (missing file, unreadable) name the path.
+/// The names LogOptions::format accepts ("" aside).
+inline constexpr std::string_view kLogFormatNames[] = {"raw", "candump", "plain"};
+
+/// The format of a log from its first lines (`head`: the start of the file): a raw log by its
+/// header line, or without it by lines "SECONDS.MICROS DATA"; a candump log by its lines; blank
+/// lines, '#' comments and malformed lines in between do not decide. Else plain bytes.
+SourceKind detect_log_format(std::string_view head);
+
+/// Opens a recorded log (format detected, or LogOptions::format). Errors (missing file,
+/// unreadable) name the path.
 host::Expected<std::unique_ptr<FrameSource>> open_log_source(const std::string& path,
                                                              const LogOptions& options);
 
