@@ -73,8 +73,8 @@ class TimeUnitCheck {
 /// Reads every row into `on_row`; a bad input (or a time column not in seconds) drops the
 /// output (an existing file of that name stays as it was) and fails (1).
 template <typename OnRow>
-void read_rows(const std::string& path, eval::ImuCsvReader& reader,
-               eval::AttitudeCsvWriter& writer, OnRow&& on_row) {
+void read_rows(const std::string& path, eval::ImuCsvReader& reader, eval::AttitudeCsvWriter& writer,
+               OnRow&& on_row) {
   eval::ImuCsvRow row;
   TimeUnitCheck unit;
   std::size_t rows = 0;
@@ -140,7 +140,8 @@ void run_estimate(const EstimateOptions& o) {
     return;
   }
   eval::FilterRunner runner(*est::AnyFilter::make(o.filter, cfg), frame);
-  read_rows(o.imu_csv, reader, writer, [&](const eval::ImuCsvRow& row) { write(runner.step(row)); });
+  read_rows(o.imu_csv, reader, writer,
+            [&](const eval::ImuCsvRow& row) { write(runner.step(row)); });
   if (auto s = writer.close(); !s) fail(3, s.error());
   print_summary(o, reader, runner.stats(), runner.filter().counters());
 }
