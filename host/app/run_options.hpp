@@ -72,7 +72,7 @@ inline void add_table_flags(CLI::App* cmd, RunFlags& f, std::uint8_t command) {
             if (o.text == io::TextKind::kInputFile) x->check(CLI::ExistingFile);
             return x;
           } else if constexpr (std::is_same_v<B, io::OptionRef<double>>) {
-            return cmd->add_option(flag, b(f.v), help)->check(CLI::Range(o.range.lo, o.range.hi));
+            return cmd->add_option(flag, b(f.v), help)->check(finite_range(o.range.lo, o.range.hi));
           } else {
             return cmd->add_option(flag, b(f.v), help)
                 ->check(CLI::Range(static_cast<std::int64_t>(o.range.lo),
@@ -93,6 +93,9 @@ inline void add_table_flags(CLI::App* cmd, RunFlags& f, std::uint8_t command) {
   }
 }
 
+/// The longest --duration (about 31 years): a bound a user can read in the error message.
+inline constexpr double kMaxDuration_s = 1e9;
+
 /// The flags of a command that are not configuration (--config, --duration for live input).
 inline void add_command_flags(CLI::App* cmd, RunFlags& f, bool live) {
   f.opt["--config"] =
@@ -101,7 +104,7 @@ inline void add_command_flags(CLI::App* cmd, RunFlags& f, bool live) {
   if (!live) return;
   f.opt["--duration"] = cmd->add_option("--duration", f.duration_s,
                                         "Stop after this many seconds (default: run until stopped)")
-                            ->check(CLI::NonNegativeNumber);
+                            ->check(finite_range(0.0, kMaxDuration_s));
 }
 
 /// Merges defaults < --config file < flags into the final options.
@@ -144,20 +147,31 @@ inline void install_stop_handlers() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
-/// Opens the session or fails (exit code 1).
-inline std::unique_ptr<io::Session> open_session(const Failure& fail,
-                                                 const io::SessionConfig& cfg) {
-  auto session = io::Session::open(cfg);
-  if (!session) fail(1, session.error());
+/// Opens the session or fails: exit code 2 for a bad configuration (an output that is the same
+/// file as an input or another output, a bad filter or UDP target), 1 for the input (no such
+/// device, an unreadable log), 3 for an output or the recording that cannot be created. The files
+/// the session does not open itself (--config,
+/// --calibration) are checked against its outputs.
+inline std::unique_ptr<io::Session> open_session(const Failure& fail, io::SessionConfig cfg,
+                                                 const RunFlags& f, const io::RunOptions& o) {
+  cfg.files.push_back({"--config", f.config});
+  cfg.files.push_back({"--calibration", o.calibration_file});
+  io::Session::OpenFailure what{};
+  auto session = io::Session::open(cfg, &what);
+  if (!session) {
+    using F = io::Session::OpenFailure;
+    fail(what == F::kConfig ? 2 : what == F::kOutput ? 3 : 1, session.error());
+  }
   return std::move(*session);
 }
 
-/// Runs a session to its end; prints the summary; exit code: 0 ok, 1 input failure.
+/// Runs a session to its end; prints the summary; exit code: 0 ok, 1 input failure (a read
+/// error, a truncated log, no frames), 3 an output or the recording could not be written.
 inline void run_session(const Failure& fail, io::Session& s, bool progress) {
   install_stop_handlers();
   const auto st = s.run(&g_stop, progress);
   std::fprintf(stderr, "%s\n", s.summary().c_str());
-  if (!st) fail(1, st.error());
+  if (!st) fail(s.output_failed() ? 3 : 1, st.error());
 }
 
 }  // namespace ahrs::app

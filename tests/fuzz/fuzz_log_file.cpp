@@ -106,7 +106,7 @@ std::string rewrite_raw(const std::vector<Event>& events, const std::string& pat
     }
   }
   check_ok(w.flush());
-  w.close();
+  check_ok(w.close());
   return path;
 }
 

@@ -35,34 +35,61 @@ host::Expected<std::unique_ptr<FrameSource>> Session::open_source(const SessionC
   return open_log_source(config.device, config.log);
 }
 
-host::Expected<std::unique_ptr<Session>> Session::open(const SessionConfig& config) {
+host::Expected<std::unique_ptr<Session>> Session::open(const SessionConfig& config,
+                                                       OpenFailure* failure) {
+  OpenFailure ignored{};
+  OpenFailure& what = failure != nullptr ? *failure : ignored;
+  what = OpenFailure::kConfig;
+  std::vector<host::FileUse> files = config.files;
+  if (config.input != InputKind::kCan) {
+    files.push_back({config.input == InputKind::kLog ? "the log" : "--serial", config.device});
+  }
+  files.push_back({"--out", config.out_path, true});
+  files.push_back({config.record_flag, config.record_path, true});
+  if (auto s = host::check_distinct_files(files); !s) return s.error();
   auto pipeline = Pipeline::create(config.pipeline);
   if (!pipeline) return pipeline.error();
+  what = OpenFailure::kInput;
   auto source = open_source(config);
   if (!source) return source.error();
+  if (config.input == InputKind::kLog && config.log.realtime &&
+      (*source)->kind() == SourceKind::kPlainBytes) {
+    what = OpenFailure::kConfig;
+    return host::Error{"--realtime: " + config.device +
+                       " is plain bytes, which carry no receive times to pace by (a raw log or "
+                       "a candump log does)"};
+  }
   std::unique_ptr<Session> s(new Session(config, std::move(*pipeline), std::move(*source)));
-  if (auto opened = s->open_outputs(); !opened) return opened.error();
+  what = OpenFailure::kOutput;
+  if (auto opened = s->open_outputs(); !opened) {
+    if (opened.code() == StatusCode::kInvalidArgument) what = OpenFailure::kConfig;  // UDP target
+    return opened.error();
+  }
   return s;
 }
 
 host::Expected<void> Session::open_outputs() {
-  if (!cfg_.out_path.empty()) {
-    if (auto s = writer_.open(cfg_.out_path, cfg_.out_format, cfg_.line_buffered); !s) return s;
-    outputs_.writer = &writer_;
-  }
+  // The order: what can be refused without creating anything first (a bad UDP target), then
+  // the recording, then the record output, so that a failure prints no CSV header on stdout.
   if (!cfg_.udp_target.empty()) {
     if (auto s = udp_.open(cfg_.udp_target, cfg_.udp_format); !s) return s;
     outputs_.udp = &udp_;
   }
-  if (cfg_.record_path.empty()) return {};
-  const bool can =
-      source_->kind() == SourceKind::kCan || source_->kind() == SourceKind::kCandumpLog;
-  if (!can) return raw_log_.open(cfg_.record_path, "source=" + source_->describe());
-  candump_ = std::fopen(cfg_.record_path.c_str(), "wb");
-  if (candump_ == nullptr) {
-    return host::Error{StatusCode::kUnavailable,
-                       cfg_.record_path + ": cannot create: " + std::strerror(errno)};
+  if (!cfg_.record_path.empty()) {
+    const bool can =
+        source_->kind() == SourceKind::kCan || source_->kind() == SourceKind::kCandumpLog;
+    auto s = can ? candump_.open(cfg_.record_path, host::WriteMode::kLive)
+                 : raw_log_.open(cfg_.record_path, "source=" + source_->describe());
+    if (!s) return s;
   }
+  if (cfg_.out_path.empty()) return {};
+  // A replay's output is made from a complete file: renamed into place only when complete.
+  const auto mode =
+      cfg_.input == InputKind::kLog ? host::WriteMode::kReplace : host::WriteMode::kLive;
+  if (auto s = writer_.open(cfg_.out_path, cfg_.out_format, cfg_.line_buffered, mode); !s) {
+    return s;
+  }
+  outputs_.writer = &writer_;
   return {};
 }
 
@@ -75,7 +102,7 @@ Session::Session(const SessionConfig& config, Pipeline pipeline,
   last_status_us_ = start_us_;
 }
 
-Session::~Session() { finish(); }
+Session::~Session() { (void)finish(); }
 
 void Session::set_callback(std::function<void(const AttitudeRecord&)> cb) {
   outputs_.callback = std::move(cb);
@@ -93,12 +120,14 @@ void Session::log(std::string_view text) {
 }
 
 void Session::on_bytes(std::int64_t t_us, std::span<const char> bytes) {
-  if (raw_log_.is_open()) {
-    if (raw_log_.write(t_us, bytes).ok()) {
+  if (raw_log_.is_open() && record_errors_ == 0) {
+    auto s = raw_log_.write(t_us, bytes);
+    if (s && cfg_.input != InputKind::kLog) s = raw_log_.flush();
+    if (s) {
       ++recorded_;
-      if (cfg_.input != InputKind::kLog) (void)raw_log_.flush();
     } else {
       ++record_errors_;
+      record_error_ = s.error().message;
     }
   }
   pipeline_.on_bytes(t_us, bytes);
@@ -106,14 +135,14 @@ void Session::on_bytes(std::int64_t t_us, std::span<const char> bytes) {
 
 void Session::on_can(std::int64_t t_us, const hal::CanFrame& frame, bool error_frame,
                      std::string_view interface) {
-  if (candump_ != nullptr) {
+  if (candump_.is_open() && record_errors_ == 0) {
     candump_line_.clear();
     format_candump_line(t_us, interface, frame, error_frame, candump_line_);
-    if (std::fwrite(candump_line_.data(), 1, candump_line_.size(), candump_) ==
-        candump_line_.size()) {
+    if (auto s = candump_.write(candump_line_); s) {
       ++recorded_;
     } else {
       ++record_errors_;
+      record_error_ = s.error().message;
     }
   }
   pipeline_.on_can(t_us, frame, error_frame);
@@ -122,9 +151,13 @@ void Session::on_can(std::int64_t t_us, const hal::CanFrame& frame, bool error_f
 void Session::on_link(bool up, std::int64_t t_us, std::string_view message) {
   if (!up) {
     pipeline_.on_link_down(t_us);
-    if (raw_log_.is_open()) {
-      (void)raw_log_.write_link_down(t_us, message);
-      (void)raw_log_.flush();
+    if (raw_log_.is_open() && record_errors_ == 0) {
+      auto s = raw_log_.write_link_down(t_us, message);
+      if (s) s = raw_log_.flush();
+      if (!s) {
+        ++record_errors_;
+        record_error_ = s.error().message;
+      }
     }
   }
   log(message);
@@ -132,7 +165,12 @@ void Session::on_link(bool up, std::int64_t t_us, std::string_view message) {
 
 host::Expected<void> Session::step(std::uint32_t timeout_ms) {
   auto s = source_->poll(*this, timeout_ms);
-  if (candump_ != nullptr && cfg_.input != InputKind::kLog) std::fflush(candump_);
+  if (candump_.is_open() && record_errors_ == 0 && cfg_.input != InputKind::kLog) {
+    if (auto f = candump_.flush(); !f) {
+      ++record_errors_;
+      record_error_ = f.error().message;
+    }
+  }
   return s;
 }
 
@@ -141,11 +179,16 @@ host::Expected<void> Session::run(const volatile std::sig_atomic_t* stop, bool p
   const std::int64_t end_us =
       cfg_.duration_s > 0 ? start_us_ + static_cast<std::int64_t>(cfg_.duration_s * 1e6) : 0;
   host::Expected<void> result;
+  bool bounded_end = false;  // ended by duration_s
   while (stop == nullptr || *stop == 0) {
     auto s = step(100);
     if (s.code() == StatusCode::kOutOfRange) break;
     if (!s) {
       result = s;
+      break;
+    }
+    if (auto w = write_error(); !w) {  // an output or the recording failed: stop at once
+      result = w;
       break;
     }
     const std::int64_t now = hal::posix::monotonic_now_us();
@@ -162,11 +205,69 @@ host::Expected<void> Session::run(const volatile std::sig_atomic_t* stop, bool p
       if (progress) std::fputs("\r\033[K", stderr);
       std::fprintf(stderr, "%s\n", status_line().c_str());
     }
-    if (end_us > 0 && now >= end_us) break;
+    if (end_us > 0 && now >= end_us) {
+      bounded_end = true;
+      break;
+    }
   }
   if (progress) print_progress(true);
-  finish();
-  return result;
+  if (finished_) return result;
+  finished_ = true;
+  pipeline_.finish();  // held samples may still be written
+  if (result) result = write_error();
+  if (result && bounded_end) result = link_at_end();
+  if (result && cfg_.input == InputKind::kLog && pipeline_.stats().samples == 0) {
+    result =
+        host::Error{StatusCode::kNotFound, cfg_.device + ": no sample frames found in this file (" +
+                                               source_->describe() + ")"};
+  }
+  auto closed = close_outputs(result.ok());
+  return result ? closed : result;
+}
+
+host::Expected<void> Session::link_at_end() const {
+  const auto& l = source_->link();
+  const bool live = source_->kind() == SourceKind::kSerial || source_->kind() == SourceKind::kCan;
+  if (!live || l.up) return {};
+  char what[160];
+  std::snprintf(what, sizeof what,
+                "the link was down at the end of the run, for the last %.1f s (%llu drop-outs): "
+                "what the board sent then is lost",
+                static_cast<double>(realtime_now_us() - l.down_since_us) * 1e-6,
+                static_cast<unsigned long long>(l.disconnects));
+  return host::Error{StatusCode::kUnavailable, cfg_.device + ": " + what};
+}
+
+host::Expected<void> Session::write_error() const {
+  if (outputs_.write_errors > 0) {
+    const std::uint64_t written = pipeline_.stats().records - outputs_.write_errors;
+    return host::Error{StatusCode::kDataLoss, outputs_.first_error + " (output stopped after " +
+                                                  std::to_string(written) + " records)"};
+  }
+  if (record_errors_ > 0) {
+    return host::Error{StatusCode::kDataLoss, record_error_ + " (recording stopped after " +
+                                                  std::to_string(recorded_) + " chunks)"};
+  }
+  return {};
+}
+
+host::Expected<void> Session::close_outputs(bool commit) {
+  udp_.close();
+  if (!commit) {
+    writer_.abandon();
+    (void)raw_log_.close();  // a live file keeps what was written
+    candump_.abandon();
+    return {};
+  }
+  host::Expected<void> first;
+  auto keep_first = [&](host::Expected<void> s) {
+    if (first && !s) first = std::move(s);
+  };
+  keep_first(writer_.close());
+  keep_first(raw_log_.close());
+  keep_first(candump_.commit());
+  if (!first) close_failed_ = true;
+  return first;
 }
 
 void Session::print_progress(bool final_line) {
@@ -185,28 +286,31 @@ void Session::print_progress(bool final_line) {
   std::fflush(stderr);
 }
 
-void Session::finish() {
-  if (finished_) return;
+host::Expected<void> Session::finish() {
+  if (finished_) return {};
   finished_ = true;
   pipeline_.finish();
-  writer_.close();
-  udp_.close();
-  raw_log_.close();
-  if (candump_ != nullptr) {
-    std::fclose(candump_);
-    candump_ = nullptr;
+  if (auto w = write_error(); !w) {
+    (void)close_outputs(false);
+    return w;
   }
+  return close_outputs(true);
 }
 
-std::string Session::status_line() const {
+std::string Session::status_line() const { return line(false); }
+
+std::string Session::line(bool final) const {
   const auto& d = pipeline_.decoder_counters();
   const auto& c = pipeline_.can_counters();
   const auto& p = pipeline_.stats();
   const auto& l = source_->link();
-  const double elapsed = static_cast<double>(hal::posix::monotonic_now_us() - start_us_) * 1e-6;
+  // A replay's time is the log's (its records' board time), not how long the replay took.
+  const double wall_s = static_cast<double>(hal::posix::monotonic_now_us() - start_us_) * 1e-6;
+  const bool log_time = cfg_.input == InputKind::kLog && outputs_.emitted > 1;
+  const double elapsed = log_time ? outputs_.last_t_s - outputs_.first_t_s : wall_s;
   char head[160];
   std::snprintf(head, sizeof head,
-                "ahrs: %.0f s | samples %llu (paper %llu, checked %llu, can %llu)", elapsed,
+                "ahrs: %.1f s | samples %llu (paper %llu, checked %llu, can %llu)", elapsed,
                 static_cast<unsigned long long>(p.samples),
                 static_cast<unsigned long long>(d.accepted_paper),
                 static_cast<unsigned long long>(d.accepted_checked),
@@ -238,7 +342,11 @@ std::string Session::status_line() const {
   s += " | lost " + std::to_string(p.lost);
   if (p.board_gaps > 0) s += " (board gaps " + std::to_string(p.board_gaps) + ")";
   char rate[48];
-  std::snprintf(rate, sizeof rate, " | %.1f Hz", rate_hz_);
+  // The summary (and a run without status lines) gives the mean rate over the whole run.
+  const double n =
+      log_time ? static_cast<double>(outputs_.emitted - 1) : static_cast<double>(p.samples);
+  const double mean_hz = elapsed > 0 ? n / elapsed : 0.0;
+  std::snprintf(rate, sizeof rate, " | %.1f Hz", final || rate_hz_ == 0.0 ? mean_hz : rate_hz_);
   s += rate;
   if (source_->kind() == SourceKind::kSerial || source_->kind() == SourceKind::kCan) {
     if (l.up) {
@@ -251,8 +359,11 @@ std::string Session::status_line() const {
     }
     if (l.disconnects > 0) {
       char buf[96];
+      // The outage still going on counts too, not only the ended ones.
+      const double down_s =
+          l.up ? 0.0 : static_cast<double>(realtime_now_us() - l.down_since_us) * 1e-6;
       std::snprintf(buf, sizeof buf, " (%llu drop-outs, %.1f s without link)",
-                    static_cast<unsigned long long>(l.disconnects), l.outage_s);
+                    static_cast<unsigned long long>(l.disconnects), l.outage_s + down_s);
       s += buf;
     }
     if (source_->kind() == SourceKind::kCan) {
@@ -260,14 +371,16 @@ std::string Session::status_line() const {
       if (p.can_error_frames > 0) s += " | CAN error frames " + std::to_string(p.can_error_frames);
     }
   }
-  s += " | gyro null: ";
-  s += to_string(pipeline_.null_state());
+  if (cfg_.pipeline.startup_null) {
+    s += " | gyro null: ";
+    s += to_string(pipeline_.null_state());
+  }
   if (!l.last_error.empty()) s += " | last error: " + l.last_error;
   return s;
 }
 
 std::string Session::summary() const {
-  std::string s = status_line();
+  std::string s = line(true);
   const auto& l = source_->link();
   const auto& p = pipeline_.stats();
   s += "\nahrs: records " + std::to_string(p.records);
