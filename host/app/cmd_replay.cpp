@@ -14,6 +14,7 @@ struct ReplayState {
   bool realtime = false;
   double speed = 1.0;
   std::string interface;
+  std::string format;
   bool no_progress = false;
 };
 }  // namespace
@@ -30,9 +31,15 @@ void add_replay_command(CLI::App& app) {
   RunFlags& f = state->flags;
   add_table_flags(cmd, f, io::kReplayCommand);
   add_command_flags(cmd, f, /*live=*/false);
-  cmd->add_flag("--realtime", state->realtime, "Pace by the recorded receive times");
+  auto* realtime =
+      cmd->add_flag("--realtime", state->realtime, "Pace by the recorded receive times");
   cmd->add_option("--speed", state->speed, "With --realtime: time scale (2 = twice as fast)")
-      ->check(CLI::Range(0.001, 1000.0));
+      ->check(finite_range(0.001, 1000.0))
+      ->needs(realtime);  // without --realtime it would be ignored: refused instead
+  cmd->add_option("--input-format", state->format,
+                  "The log's format, when detecting it from its first lines is not wanted: raw, "
+                  "candump or plain")
+      ->check(CLI::IsMember({"raw", "candump", "plain"}));
   cmd->add_option("--interface", state->interface,
                   "candump logs: only frames of this interface (default: all)");
   cmd->add_flag("--no-progress", state->no_progress, "No progress bar even on a terminal");
@@ -47,19 +54,16 @@ void add_replay_command(CLI::App& app) {
     io::RunOptions o = merge_options(fail, fl);
     o.session.record_path.clear();
     auto replay = io::make_session_config(o, io::InputKind::kLog, state->file, false);
-    if (!replay) fail(1, replay.error());
+    if (!replay) fail(2, replay.error());  // no or a bad calibration file
     io::SessionConfig cfg = std::move(*replay);
     cfg.log.realtime = state->realtime;
     cfg.log.speed = state->speed;
     cfg.log.candump_interface = state->interface;
+    cfg.log.format = state->format;
     cfg.line_buffered = state->realtime;
-    auto session = open_session(fail, cfg);
+    auto session = open_session(fail, cfg, fl, o);
     const bool progress = !state->no_progress && ::isatty(STDERR_FILENO) == 1;
-    run_session(fail, *session, progress);
-    if (session->pipeline().stats().samples == 0) {
-      fail(1, state->file + ": no sample frames found in this file (" +
-                  session->source().describe() + ")");
-    }
+    run_session(fail, *session, progress);  // no frames at all: an error, the output dropped
   });
 }
 

@@ -45,7 +45,8 @@ struct HeldBytes {
 };
 
 /// No --calibration: the board's own record, read over the command channel. The frames that
-/// arrive meanwhile are kept in `held` for the session.
+/// arrive meanwhile are kept in `held` for the session. Without a record there is no
+/// calibration: exit 2, as for a missing or bad calibration file (docs/host.md, exit codes).
 void calibration_from_board(const Failure& fail, const io::RunOptions& o, io::SessionConfig& cfg,
                             std::vector<HeldBytes>& held) {
   const bool can = o.serial.empty();
@@ -57,7 +58,7 @@ void calibration_from_board(const Failure& fail, const io::RunOptions& o, io::Se
   auto client = can ? io::BoardClient::open_can(o.can, cfg.pipeline.can_layout.base_id)
                     : io::BoardClient::open_serial(o.serial, o.session.baud);
   if (!client) {
-    fail(1, "no calibration: the board's record cannot be read: " + client.error().message + "; " +
+    fail(2, "no calibration: the board's record cannot be read: " + client.error().message + "; " +
                 choices);
   }
   (*client)->set_other_bytes([&held](std::span<const std::byte> b) {
@@ -67,14 +68,14 @@ void calibration_from_board(const Failure& fail, const io::RunOptions& o, io::Se
   auto record = (*client)->read_calibration();
   if (!record) {
     if (record.error().code == StatusCode::kNotFound) {
-      fail(1, "no calibration: the board on " + link + " has no calibration record; " + choices);
+      fail(2, "no calibration: the board on " + link + " has no calibration record; " + choices);
     }
-    fail(1, "no calibration: " + record.error().message + "; " + choices);
+    fail(2, "no calibration: " + record.error().message + "; " + choices);
   }
   auto file = cal::file_from_record(*record);
-  if (!file) fail(1, file.error());
+  if (!file) fail(2, file.error());
   auto host = cal::HostCalibration::from_file(*file, "the board's record");
-  if (!host) fail(1, host.error());
+  if (!host) fail(2, host.error());
   cfg.pipeline.calibration = *host;
   char crc[16];
   std::snprintf(crc, sizeof crc, "%08X", ahrs::make_record(*record).crc32);
@@ -111,13 +112,13 @@ void add_run_command(CLI::App& app) {
     if (live_line) o.session.out_path.clear();
     const bool board_calibration = o.calibration_file.empty();
     auto live = io::live_session_config(o, /*calibration_optional=*/board_calibration);
-    if (!live) fail(o.serial.empty() && o.can.empty() ? 2 : 1, live.error());  // 2: no input
+    if (!live) fail(2, live.error());  // no input, a bad calibration file
     io::SessionConfig cfg = std::move(*live);
     std::vector<HeldBytes> held;
     if (board_calibration) calibration_from_board(fail, o, cfg, held);
     cfg.duration_s = fl.duration_s;
     cfg.line_buffered = true;
-    auto session = open_session(fail, cfg);
+    auto session = open_session(fail, cfg, fl, o);
     for (const HeldBytes& h : held) session->inject_bytes(h.t_us, h.bytes);
     std::fprintf(stderr, "ahrs run: reading %s\n", session->source().describe().c_str());
     auto line = std::make_shared<LiveLine>();

@@ -152,7 +152,7 @@ def main():
     r = ahrs_cmd(a.ahrs, ["board", "read-calibration", LINK, dev, "--out", back])
     e2e.check(r.returncode == 1 and "has no calibration record" in r.stderr, "read, no record")
     r = ahrs_cmd(a.ahrs, ["run", LINK, dev, "--duration", 2, "--out", os.devnull])
-    e2e.check(r.returncode == 1 and "has no calibration record" in r.stderr and
+    e2e.check(r.returncode == 2 and "has no calibration record" in r.stderr and
               "--calibration FILE" in r.stderr and "ahrs board write-calibration" in r.stderr,
               "ahrs run on a board without a record must name the choices")
     if not a.can:

@@ -47,17 +47,18 @@ class LogSource final : public FrameSource {
     }
     gzbuffer(gz_, 256 * 1024);
     if (!fill()) return read_error();
-    // Detect the format from the first line.
     const std::string_view head(buf_.data() + pos_, end_ - pos_);
-    const std::string_view first = head.substr(0, head.find('\n'));
-    if (first.substr(0, kRawLogMagic.size()) == kRawLogMagic) {
+    if (options.format.empty()) {
+      kind_ = detect_log_format(head);
+    } else if (options.format == "raw") {
       kind_ = SourceKind::kRawLog;
+    } else if (options.format == "candump") {
+      kind_ = SourceKind::kCandumpLog;
+    } else if (options.format == "plain") {
+      kind_ = SourceKind::kPlainBytes;
     } else {
-      CandumpRecord rec;
-      kind_ = !first.empty() && first.front() == '(' &&
-                      parse_candump_line(first, rec) != CandumpParse::kMalformed
-                  ? SourceKind::kCandumpLog
-                  : SourceKind::kPlainBytes;
+      return host::Error{"--input-format: unknown format '" + options.format +
+                         "' (valid: raw, candump, plain)"};
     }
     return {};
   }
@@ -159,8 +160,16 @@ class LogSource final : public FrameSource {
   }
 
  private:
+  // A truncated or corrupt compressed log is an error, as in every command (docs/host.md):
+  // "LOG:LINE: read error after this line: unexpected end of file (...)".
   [[nodiscard]] host::Error read_error() const {
-    return host::Error{StatusCode::kDataLoss, path_ + ": read error"};
+    const std::string why = read_error_text_ + " (a truncated or corrupt compressed file)";
+    if (kind_ == SourceKind::kPlainBytes) {
+      return host::Error::at(StatusCode::kDataLoss, path_, 0, "",
+                             "read error after " + std::to_string(consumed_) + " bytes: " + why);
+    }
+    return host::Error::at(StatusCode::kDataLoss, path_, line_no_, "",
+                           "read error after this line: " + why);
   }
 
   // Appends the next block to the buffer. false on a read error.
@@ -173,7 +182,12 @@ class LogSource final : public FrameSource {
     }
     if (buf_.size() < end_ + kReadBlock) buf_.resize(end_ + kReadBlock);
     const int n = gzread(gz_, buf_.data() + end_, static_cast<unsigned>(kReadBlock));
-    if (n < 0) return false;
+    int errnum = Z_OK;
+    const char* msg = n <= 0 ? gzerror(gz_, &errnum) : nullptr;
+    if (n < 0 || (n == 0 && errnum != Z_OK && errnum != Z_STREAM_END)) {
+      read_error_text_ = msg != nullptr ? msg : "read error";  // "unexpected end of file"
+      return false;
+    }
     if (n == 0) eof_ = true;
     end_ += static_cast<std::size_t>(n);
     return true;
@@ -226,6 +240,7 @@ class LogSource final : public FrameSource {
   std::uint64_t line_no_ = 0;
   bool eof_ = false;
   bool read_failed_ = false;
+  std::string read_error_text_;
   RawLogLine raw_;
   CandumpRecord can_;
   bool paced_ = false;
@@ -234,6 +249,33 @@ class LogSource final : public FrameSource {
 };
 
 }  // namespace
+
+SourceKind detect_log_format(std::string_view head) {
+  constexpr int kLinesLooked = 64;  // a few lines suffice; a bad first line does not decide
+  int raw = 0, candump = 0, looked = 0;
+  while (!head.empty() && looked < kLinesLooked) {
+    const std::size_t nl = head.find('\n');
+    if (nl == std::string_view::npos && head.size() >= kReadBlock) break;  // no line end
+    std::string_view line = head.substr(0, nl);
+    head = nl == std::string_view::npos ? std::string_view{} : head.substr(nl + 1);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (line.substr(0, kRawLogMagic.size()) == kRawLogMagic) return SourceKind::kRawLog;
+    if (line.empty() || line.front() == '#') continue;
+    ++looked;
+    CandumpRecord rec;
+    RawLogLine raw_line;
+    if (line.front() == '(' && parse_candump_line(line, rec) != CandumpParse::kMalformed) {
+      ++candump;
+    } else if (parse_raw_log_line(line, raw_line)) {
+      ++raw;
+    }
+  }
+  // The lines of one kind must be most of those looked at: a byte capture can hold a line that
+  // happens to parse.
+  if (candump > 0 && 2 * candump > looked) return SourceKind::kCandumpLog;
+  if (raw > 0 && 2 * raw > looked) return SourceKind::kRawLog;
+  return SourceKind::kPlainBytes;
+}
 
 host::Expected<std::unique_ptr<FrameSource>> open_log_source(const std::string& path,
                                                              const LogOptions& options) {
