@@ -2,6 +2,7 @@
 // candump log notation and the signal values it must decode to (named as in common/dbc/ahrs.dbc):
 //   {"log":"(0.010000) can0 100#2A009B7C98928C74","expect":{"AccelCounter":42,"AccelX":31899,...}}
 // dbc_check.py decodes the frames with canmatrix and compares.
+#include <cstdint>
 #include <cstdio>
 #include <random>
 #include <string>
@@ -26,10 +27,11 @@ std::string log_line(double t, const CanFrame& f) {
 }
 
 void emit(double t, const CanFrame& f,
-          const std::vector<std::pair<const char*, unsigned long>>& kv) {
+          const std::vector<std::pair<const char*, std::uint64_t>>& kv) {
   std::printf("{\"log\":\"%s\",\"expect\":{", log_line(t, f).c_str());
   for (size_t i = 0; i < kv.size(); ++i) {
-    std::printf("%s\"%s\":%lu", i ? "," : "", kv[i].first, kv[i].second);
+    std::printf("%s\"%s\":%llu", i ? "," : "", kv[i].first,
+                static_cast<unsigned long long>(kv[i].second));
   }
   std::printf("}}\n");
 }
@@ -57,10 +59,10 @@ void emit_status(double t, const BoardStatus& s) {
         {"FirmwareMajor", s.firmware_version >> 8u},
         {"WatchdogResets", s.watchdog_resets},
         {"SampleRateHz", s.sample_rate_hz},
-        {"CalibrationState", static_cast<unsigned long>(s.calibration_state)},
+        {"CalibrationState", static_cast<std::uint64_t>(s.calibration_state)},
         {"ClockFallback", s.clock_fallback ? 1ul : 0ul},
         {"SampleGap", s.sample_gap ? 1ul : 0ul},
-        {"CanState", static_cast<unsigned long>(s.can_state)}});
+        {"CanState", static_cast<std::uint64_t>(s.can_state)}});
   emit(t, frames[3],
        {{"CanSetsDropped", s.can_sets_dropped},
         {"CanTxAborted", s.can_tx_aborted},
@@ -84,7 +86,7 @@ void emit_command(double t, std::uint32_t id, const char* sentence, std::uint8_t
     f.id = id;
     f.dlc = 8;
     f.data = seg[i].data;
-    unsigned long v = 0;
+    std::uint64_t v = 0;
     for (int k = 7; k >= 1; --k) v = (v << 8U) | f.data[static_cast<std::size_t>(k)];
     emit(t, f,
          {{index.c_str(), f.data[0] & 0xFU}, {count.c_str(), f.data[0] >> 4U}, {text.c_str(), v}});
