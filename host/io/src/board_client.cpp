@@ -18,8 +18,6 @@ constexpr std::string_view kReplyStart = "$GPRSP";
 
 using Clock = std::chrono::steady_clock;
 
-std::string to_text(std::string_view s) { return std::string(s); }
-
 CalibrationState record_state(std::string_view s) {
   std::uint32_t v = 0;
   if (!parse_decimal(s, kCalibrationStateCount - 1, v)) return CalibrationState::kBadCrc;
@@ -211,11 +209,12 @@ host::Expected<std::string> BoardClient::await_reply(std::uint16_t seq, std::str
         std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
     if (left.count() <= 0) break;
     if (auto r = receive(static_cast<std::uint32_t>(left.count()), replies); !r) {
-      return host::Error{r.error().code, r.error().message + " while waiting for " + to_text(verb)};
+      return host::Error{r.error().code,
+                         r.error().message + " while waiting for " + std::string(verb)};
     }
   }
   return host::Error{StatusCode::kDeadlineExceeded,
-                     name_ + ": the board did not answer " + to_text(verb) + " within " +
+                     name_ + ": the board did not answer " + std::string(verb) + " within " +
                          std::to_string(timeout_ms_) + " ms (is it an ahrs board, on this " +
                          "port, at this baud rate, with firmware 0.3 or later?)"};
 }
@@ -235,9 +234,9 @@ host::Expected<std::vector<std::string>> BoardClient::transact(Command c) {
   if (!line) return line.error();
   const ReplyView r = parse_reply(*line);
   if (!r.ok) {
-    return host::Error{StatusCode::kFailedPrecondition, name_ + ": the board refused " + verb +
-                                                            ": " + to_text(r.error_token) + " (" +
-                                                            std::string(explain(r.error)) + ")"};
+    return host::Error{StatusCode::kFailedPrecondition,
+                       name_ + ": the board refused " + verb + ": " + std::string(r.error_token) +
+                           " (" + std::string(explain(r.error)) + ")"};
   }
   if (c.verb == CommandVerb::kInfo) synced_ = true;
   std::vector<std::string> fields;
