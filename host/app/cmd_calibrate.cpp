@@ -9,6 +9,9 @@
 //                         [--samples N] [--max-p2p CODES] [--max-variance CODES2]
 //   ahrs calibrate show   --cal cal.toml
 //   ahrs calibrate record --cal cal.toml --out record.bin
+// accel, mag and gyro also run live, guided, on the board's link (cmd_calibrate_live.cpp):
+//   ahrs calibrate accel|mag|gyro (--serial DEV | --can IFACE) --out cal.toml [--write-board]
+//                                 [--script FILE] [--timeout S]
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -18,23 +21,18 @@
 
 #include "ahrs/cal/calibration_file.hpp"
 #include "ahrs/cal/code_csv.hpp"
+#include "ahrs/cal/coverage.hpp"
 #include "ahrs/cal/fits.hpp"
 #include "ahrs/calibration.hpp"
 #include "ahrs/calibration_record.hpp"
 #include "ahrs/host/output_file.hpp"
-#include "commands.hpp"
+#include "cmd_calibrate.hpp"
 
 namespace ahrs::app {
 namespace {
 
-constexpr Failure fail{"calibrate"};
-
-struct InputOptions {
-  std::string codes;
-  std::string gpadc;
-  std::string base;
-  std::string out;
-};
+using calibrate::fail;
+using calibrate::InputOptions;
 
 void add_input_options(CLI::App* cmd, InputOptions& o) {
   auto* codes = cmd->add_option(
@@ -42,13 +40,18 @@ void add_input_options(CLI::App* cmd, InputOptions& o) {
   auto* gpadc = cmd->add_option("--gpadc", o.gpadc,
                                 "raw capture of the board's $GPADC stream (paper or checked form)");
   codes->excludes(gpadc);
+  calibrate::add_live_options(cmd, o, {codes, gpadc});
   cmd->add_option("--base", o.base,
                   "calibration file with the other sections (default: --out when it exists)");
   cmd->add_option("--out", o.out, "calibration file to write (schema v1)")->required();
 }
 
 std::vector<RawSample> load_samples(const InputOptions& o) {
-  if (o.codes.empty() && o.gpadc.empty()) fail(2, "give --codes FILE.csv or --gpadc CAPTURE");
+  if (o.codes.empty() && o.gpadc.empty()) {
+    fail(2,
+         "give --codes FILE.csv or --gpadc CAPTURE (recorded), or --serial DEV / --can IFACE "
+         "(live, guided)");
+  }
   // --base may be --out (the default): it is read whole before --out is replaced.
   const host::FileUse files[] = {
       {"--codes", o.codes, false}, {"--gpadc", o.gpadc, false}, {"--out", o.out, true}};
@@ -68,7 +71,14 @@ std::vector<RawSample> load_samples(const InputOptions& o) {
   return std::move(*r);
 }
 
+}  // namespace
+
+namespace calibrate {
+
 cal::CalibrationFile load_base(const InputOptions& o) {
+  if (o.live.write_board && !o.live.live()) {
+    fail(2, "--write-board writes to the board on its link: give --serial DEV or --can IFACE");
+  }
   std::string base = o.base;
   if (base.empty()) {
     if (!std::filesystem::exists(o.out)) {
@@ -83,12 +93,7 @@ cal::CalibrationFile load_base(const InputOptions& o) {
   return *f;
 }
 
-void save(const InputOptions& o, const cal::CalibrationFile& f) {
-  // The result must load: the fixed-point step accepts it.
-  if (auto h = cal::HostCalibration::from_file(f, o.out); !h) fail(1, h.error());
-  if (auto s = cal::save_calibration_file(o.out, f); !s) fail(3, s.error());
-  std::printf("wrote %s\n", o.out.c_str());
-}
+namespace {
 
 void print_split(const char* name, const cal::PaperSplit& s, bool with_correction) {
   std::printf("%s max = [%u, %u, %u]\n%s min = [%u, %u, %u]\n", name, s.max[0], s.max[1], s.max[2],
@@ -102,6 +107,84 @@ void print_split(const char* name, const cal::PaperSplit& s, bool with_correctio
   }
 }
 
+}  // namespace
+
+void apply_accel(const std::vector<cal::AccelPosition>& positions, bool misalignment,
+                 bool paper_only, cal::CalibrationFile& f) {
+  auto fit = cal::fit_accel_six_position(positions, f.g_mps2, misalignment);
+  if (!fit) fail(1, fit.error());
+  std::printf("six-position fit (%s): rms residual %.5f m/s^2 over %zu positions\n",
+              misalignment ? "scale + misalignment" : "per-axis scale", fit->rms_residual,
+              fit->points);
+  auto split = cal::to_paper_and_correction(*fit, f.g_mps2, ahrs::Sensor::kAccel, f.mounting);
+  if (!split) fail(1, split.error());
+  f.accel_max = split->max;
+  f.accel_min = split->min;
+  if (paper_only) {
+    f.accel_correction.reset();
+  } else {
+    f.accel_correction = split->correction;
+  }
+  print_split("accel", *split, !paper_only);
+}
+
+void apply_mag(const std::vector<cal::Vector3>& codes, bool paper_only, std::size_t min_points,
+               cal::CalibrationFile& f) {
+  cal::EllipsoidFitConfig cfg;
+  cfg.field_gauss = f.mag_field_gauss;
+  cfg.min_points = min_points;
+  auto fit = cal::fit_mag_ellipsoid(codes, cfg);
+  if (!fit) fail(1, fit.error());
+  std::printf("ellipsoid fit: %zu points, rms |b| residual %.5f gauss (field %.3f gauss)\n",
+              fit->points, fit->rms_residual, f.mag_field_gauss);
+  // Coverage about the fitted centre, at the radius the file's max/min give (not the fit's: a
+  // fit to a still board's noise would map it onto a sphere of its own).
+  cal::Vector3 centre{}, radius{};
+  cal::expected_mag_sphere(f, centre, radius);
+  auto cov = cal::require_coverage(codes, cal::zero_codes(*fit), radius);
+  if (!cov) fail(1, cov.error());
+  std::printf("sphere coverage %.0f %% (%zu of %zu cells)\n", 100.0 * cov->fraction(),
+              cov->cells_covered(), cal::kCoverageCells);
+  auto split =
+      cal::to_paper_and_correction(*fit, f.mag_field_gauss, ahrs::Sensor::kMag, f.mounting);
+  if (!split) fail(1, split.error());
+  f.mag_max = split->max;
+  f.mag_min = split->min;
+  if (paper_only) {
+    f.mag_correction.reset();
+  } else {
+    f.mag_correction = split->correction;
+  }
+  print_split("mag", *split, !paper_only);
+}
+
+void apply_gyro_null(const ahrs::GyroNullEstimator& est, std::size_t used, std::uint32_t wanted,
+                     cal::CalibrationFile& f) {
+  const auto st = est.stats();
+  std::printf(
+      "gyro null: %u samples, peak-to-peak %u %u %u codes, variance %.2f %.2f %.2f codes^2\n",
+      st.count, st.max_code[0] - st.min_code[0], st.max_code[1] - st.min_code[1],
+      st.max_code[2] - st.min_code[2], st.variance_q8[0] / 256.0, st.variance_q8[1] / 256.0,
+      st.variance_q8[2] / 256.0);
+  auto null = est.null_q15();
+  if (!null) {
+    if (est.state() == ahrs::GyroNullEstimator::State::kCollecting) {
+      fail(1, "only " + std::to_string(used) + " samples, --samples asks for " +
+                  std::to_string(wanted));
+    }
+    fail(1, std::string("the start-up is not usable: ") + to_string(est.state()) +
+                " (keep the board still; check --max-p2p / --max-variance)");
+  }
+  f.gyro_null_codes =
+      cal::Vector3{(*null)[0] / 32768.0, (*null)[1] / 32768.0, (*null)[2] / 32768.0};
+  std::printf("gyro null = [%.5f, %.5f, %.5f] codes\n", (*f.gyro_null_codes)[0],
+              (*f.gyro_null_codes)[1], (*f.gyro_null_codes)[2]);
+}
+
+}  // namespace calibrate
+
+namespace {
+
 // --------------------------------------------------------------------------------------------
 
 struct AccelOptions {
@@ -110,11 +193,37 @@ struct AccelOptions {
   bool paper_only = false;
   cal::StillSegmentConfig still{};
   double max_tilt_deg = 20.0;
+  const CLI::Option* still_std_flag = nullptr;  ///< given: the threshold is the user's
 };
 
-void run_accel(const AccelOptions& o) {
+// The still threshold: the user's --still-std, or adapted to the measured noise. Prints both.
+void choose_still_threshold(const std::vector<RawSample>& samples, AccelOptions& o) {
+  const double noise = cal::accel_noise_codes(samples, o.still.window);
+  const bool given = o.still_std_flag != nullptr && o.still_std_flag->count() > 0;
+  if (!given) o.still.max_std_codes = cal::still_threshold_codes(noise, o.still.max_std_codes);
+  std::printf(
+      "accel noise %.1f codes (std, quietest quarter of the %zu-sample windows); still "
+      "threshold %.1f codes (%s)\n",
+      noise, o.still.window, o.still.max_std_codes,
+      given ? "--still-std" : "3 x the noise, at least the default 8; --still-std sets it");
+  if (given && noise > o.still.max_std_codes) {
+    std::printf(
+        "note: the noise is above --still-std %.1f: no window can be still; try "
+        "--still-std %.0f\n",
+        o.still.max_std_codes, std::ceil(cal::still_threshold_codes(noise, o.still.max_std_codes)));
+  }
+}
+
+void run_accel(AccelOptions o) {
+  if (o.in.live.live()) {
+    const bool given = o.still_std_flag != nullptr && o.still_std_flag->count() > 0;
+    if (!given) o.still.max_std_codes = 0;  // adapt to the measured noise
+    calibrate::run_live_accel(o.in, o.still, o.max_tilt_deg, o.misalignment, o.paper_only);
+    return;
+  }
   const auto samples = load_samples(o.in);
-  cal::CalibrationFile f = load_base(o.in);
+  cal::CalibrationFile f = calibrate::load_base(o.in);
+  choose_still_threshold(samples, o);
   const auto segs = cal::find_still_segments(samples, o.still);
   std::printf("%zu samples, %zu still positions\n", samples.size(), segs.size());
   std::vector<cal::Vector3> means;
@@ -125,22 +234,8 @@ void run_accel(const AccelOptions& o) {
   }
   auto labelled = cal::label_positions(means, o.max_tilt_deg);
   if (!labelled) fail(1, labelled.error());
-  auto fit = cal::fit_accel_six_position(*labelled, f.g_mps2, o.misalignment);
-  if (!fit) fail(1, fit.error());
-  std::printf("six-position fit (%s): rms residual %.5f m/s^2 over %zu positions\n",
-              o.misalignment ? "scale + misalignment" : "per-axis scale", fit->rms_residual,
-              fit->points);
-  auto split = cal::to_paper_and_correction(*fit, f.g_mps2, ahrs::Sensor::kAccel, f.mounting);
-  if (!split) fail(1, split.error());
-  f.accel_max = split->max;
-  f.accel_min = split->min;
-  if (o.paper_only) {
-    f.accel_correction.reset();
-  } else {
-    f.accel_correction = split->correction;
-  }
-  print_split("accel", *split, !o.paper_only);
-  save(o.in, f);
+  calibrate::apply_accel(*labelled, o.misalignment, o.paper_only, f);
+  calibrate::save(o.in, f);
 }
 
 struct MagOptions {
@@ -150,8 +245,12 @@ struct MagOptions {
 };
 
 void run_mag(const MagOptions& o) {
+  if (o.in.live.live()) {
+    calibrate::run_live_mag(o.in, o.paper_only, o.min_points);
+    return;
+  }
   const auto samples = load_samples(o.in);
-  cal::CalibrationFile f = load_base(o.in);
+  cal::CalibrationFile f = calibrate::load_base(o.in);
   std::vector<cal::Vector3> pts;
   std::size_t railed = 0;
   for (const auto& s : samples) {
@@ -165,25 +264,8 @@ void run_mag(const MagOptions& o) {
                    static_cast<double>(s.codes[8])});
   }
   if (railed > 0) std::printf("%zu samples with a railed magnetometer code skipped\n", railed);
-  cal::EllipsoidFitConfig cfg;
-  cfg.field_gauss = f.mag_field_gauss;
-  cfg.min_points = o.min_points;
-  auto fit = cal::fit_mag_ellipsoid(pts, cfg);
-  if (!fit) fail(1, fit.error());
-  std::printf("ellipsoid fit: %zu points, rms |b| residual %.5f gauss (field %.3f gauss)\n",
-              fit->points, fit->rms_residual, f.mag_field_gauss);
-  auto split =
-      cal::to_paper_and_correction(*fit, f.mag_field_gauss, ahrs::Sensor::kMag, f.mounting);
-  if (!split) fail(1, split.error());
-  f.mag_max = split->max;
-  f.mag_min = split->min;
-  if (o.paper_only) {
-    f.mag_correction.reset();
-  } else {
-    f.mag_correction = split->correction;
-  }
-  print_split("mag", *split, !o.paper_only);
-  save(o.in, f);
+  calibrate::apply_mag(pts, o.paper_only, o.min_points, f);
+  calibrate::save(o.in, f);
 }
 
 struct GyroOptions {
@@ -193,36 +275,21 @@ struct GyroOptions {
 };
 
 void run_gyro(const GyroOptions& o) {
+  if (o.in.live.live()) {
+    calibrate::run_live_gyro(o.in, o.cfg);
+    return;
+  }
   const auto samples = load_samples(o.in);
-  cal::CalibrationFile f = load_base(o.in);
+  cal::CalibrationFile f = calibrate::load_base(o.in);
   ahrs::GyroNullEstimator est{o.cfg};
   std::size_t used = 0;
   for (std::size_t k = o.skip; k < samples.size(); ++k) {
     if (est.add(samples[k]) != ahrs::GyroNullEstimator::State::kCollecting) break;
     ++used;
   }
-  const auto st = est.stats();
-  std::printf(
-      "gyro null: %u samples, peak-to-peak %u %u %u codes, variance %.2f %.2f %.2f codes^2\n",
-      st.count, st.max_code[0] - st.min_code[0], st.max_code[1] - st.min_code[1],
-      st.max_code[2] - st.min_code[2], st.variance_q8[0] / 256.0, st.variance_q8[1] / 256.0,
-      st.variance_q8[2] / 256.0);
-  auto null = est.null_q15();
-  if (!null) {
-    if (est.state() == ahrs::GyroNullEstimator::State::kCollecting) {
-      fail(1, "only " + std::to_string(used) + " samples, --samples asks for " +
-                  std::to_string(o.cfg.samples));
-    }
-    fail(1, std::string("the start-up is not usable: ") + to_string(est.state()) +
-                " (keep the board still; check --max-p2p / --max-variance)");
-  }
-  f.gyro_null_codes =
-      cal::Vector3{(*null)[0] / 32768.0, (*null)[1] / 32768.0, (*null)[2] / 32768.0};
-  std::printf("gyro null = [%.5f, %.5f, %.5f] codes\n", (*f.gyro_null_codes)[0],
-              (*f.gyro_null_codes)[1], (*f.gyro_null_codes)[2]);
-  save(o.in, f);
+  calibrate::apply_gyro_null(est, used, o.cfg.samples, f);
+  calibrate::save(o.in, f);
 }
-
 void run_show(const std::string& path) {
   auto h = cal::HostCalibration::load(path);
   if (!h) fail(1, h.error());
@@ -281,9 +348,11 @@ void add_calibrate_command(CLI::App& app) {
               "write only max/min (the paper's model), no [accel.correction]");
   a->add_option("--window", accel.still.window, "samples per stillness window")
       ->capture_default_str();
-  a->add_option("--still-std", accel.still.max_std_codes,
-                "a window is still when each accel axis std is at most this (codes)")
-      ->capture_default_str();
+  accel.still_std_flag =
+      a->add_option("--still-std", accel.still.max_std_codes,
+                    "a window is still when each accel axis std is at most this (codes; default: "
+                    "3 x the measured noise, at least 8)")
+          ->capture_default_str();
   a->add_option("--max-tilt", accel.max_tilt_deg, "largest angle of a position from its axis (deg)")
       ->capture_default_str();
   a->callback([] { run_accel(accel); });

@@ -6,6 +6,7 @@ add_library(ahrs_cal STATIC
   src/host_calibration.cpp
   src/fits.cpp
   src/code_csv.cpp
-  src/record_file.cpp)
+  src/record_file.cpp
+  src/coverage.cpp)
 target_include_directories(ahrs_cal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ahrs_cal PUBLIC ahrs_host_core ahrs_common PRIVATE Eigen3::Eigen ahrs_warnings)

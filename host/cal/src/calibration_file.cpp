@@ -27,6 +27,17 @@ constexpr Range kNullRange{0, 65535, false, false, "codes"};
 constexpr Range kOffsetRange{-1e6, 1e6};
 constexpr Range kMountingRange{-1, 1};
 
+// The determinant of an integer 3x3 matrix (a signed permutation: +1 rotation, -1 reflection).
+int determinant(const std::array<std::array<int, 3>, 3>& m) {
+  return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+         m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+         m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+}
+
+constexpr const char* kReflectionText =
+    "determinant -1: a reflection, not a rotation (a board cannot be mounted mirrored; a "
+    "swapped pair of axes needs one of them negated)";
+
 Expected<void> read_version(const TomlTable& root) {
   std::int64_t v = 0;
   return root.get_required("version", v, Range{}).and_then([&]() -> Expected<void> {
@@ -104,10 +115,13 @@ Expected<void> read_mounting(const TomlTable& root, CalibrationFile& f) {
         m.matrix[i][j] = static_cast<std::int8_t>(f.mounting[i][j]);
       }
     }
-    if (m.validate().ok()) return {};
-    return mt.error("matrix",
-                    "not a signed permutation (each row and each column needs exactly one "
-                    "non-zero entry, -1 or 1)");
+    if (!m.validate().ok()) {
+      return mt.error("matrix",
+                      "not a signed permutation (each row and each column needs exactly one "
+                      "non-zero entry, -1 or 1)");
+    }
+    if (determinant(f.mounting) != 1) return mt.error("matrix", kReflectionText);
+    return {};
   };
   return mt.only({"matrix"})
       .and_then([&] { return mt.get_required("matrix", f.mounting, kMountingRange); })
@@ -286,6 +300,7 @@ Expected<CalibrationInput> to_input(const CalibrationFile& f, std::string_view s
   if (!in.mounting.validate().ok()) {
     return error("mounting.matrix", "not a signed permutation");
   }
+  if (determinant(f.mounting) != 1) return error("mounting.matrix", kReflectionText);
   return in;
 }
 

@@ -64,6 +64,23 @@ WindowStats window_stats(const std::vector<RawSample>& s, std::size_t begin, std
 
 }  // namespace
 
+double accel_noise_codes(const std::vector<RawSample>& samples, std::size_t window) {
+  const std::size_t w = std::max<std::size_t>(window, 2);
+  std::vector<double> stds;
+  for (std::size_t begin = 0; begin + w <= samples.size(); begin += w) {
+    const WindowStats ws = window_stats(samples, begin, w);
+    stds.push_back(std::max({ws.std[0], ws.std[1], ws.std[2]}));
+  }
+  if (stds.empty()) return 0.0;
+  const auto q = stds.begin() + static_cast<std::ptrdiff_t>(stds.size() / 4);
+  std::nth_element(stds.begin(), q, stds.end());
+  return *q;
+}
+
+double still_threshold_codes(double noise_codes, double floor) {
+  return std::max(floor, kStillNoiseFactor * noise_codes);
+}
+
 std::vector<StillSegment> find_still_segments(const std::vector<RawSample>& samples,
                                               const StillSegmentConfig& cfg) {
   std::vector<StillSegment> out;
@@ -425,6 +442,11 @@ Expected<PaperSplit> to_paper_and_correction(const AffineModel& model, double re
   out.correction.matrix = from_eigen(Matrix3d(pm * t * s_inv * pm.transpose()));
   out.correction.offset = from_eigen(Vector3d(pm * (t * null_q + b)));
   return out;
+}
+
+Vector3 zero_codes(const AffineModel& model) {
+  const Vector3d o = -(to_eigen(model.matrix).inverse() * to_eigen(model.offset));
+  return from_eigen(o);
 }
 
 }  // namespace ahrs::cal

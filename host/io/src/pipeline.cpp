@@ -45,7 +45,10 @@ Pipeline::Pipeline(const PipelineConfig& config, est::AnyFilter filter)
       clock_(config.rate_hz, config.paper_gap_s),
       null_(null_config(config), config.rate_hz,
             config.startup_null && config.calibration.needs_gyro_null()),
-      log_(no_log) {}
+      log_(no_log) {
+  holding_ = config.adopt_board_rate && config.wait_for_board_rate &&
+             null_.state() == NullState::kCollecting;
+}
 
 void Pipeline::set_log(std::function<void(std::string_view)> log) {
   log_ = log ? std::move(log) : no_log;
@@ -106,6 +109,7 @@ void Pipeline::on_link_down(std::int64_t /*t_us*/) {
 
 void Pipeline::finish() {
   reassembler_.flush();
+  release_held();
   clock_.finish();
 }
 
@@ -122,6 +126,18 @@ void Pipeline::handle_status(const ahrs::BoardStatus& s, bool flags_seen) {
     log_(buf);
     set_rate(s.sample_rate_hz);
   }
+  release_held();
+}
+
+void Pipeline::release_held() {
+  if (!holding_) return;
+  holding_ = false;
+  for (const SampleFrame& f : held_) {
+    clock_.push(
+        f, [this](const SampleFrame& g, const SampleTime& t) { process(g, t); }, log_);
+  }
+  held_.clear();
+  held_.shrink_to_fit();
 }
 
 void Pipeline::set_rate(double rate_hz) {
@@ -132,6 +148,12 @@ void Pipeline::set_rate(double rate_hz) {
 void Pipeline::handle_sample(std::int64_t t_us, const RawSample& raw, bool has_counter,
                              std::uint16_t counter, InputForm form) {
   ++stats_.samples;
+  if (holding_) {
+    held_.push_back(SampleFrame{t_us, raw, has_counter, counter, form});
+    const bool long_enough = static_cast<double>(t_us - held_.front().t_us) >= kHoldMaxS * 1e6;
+    if (long_enough || held_.size() >= kHoldMaxSamples) release_held();
+    return;
+  }
   clock_.push(
       SampleFrame{t_us, raw, has_counter, counter, form},
       [this](const SampleFrame& f, const SampleTime& t) { process(f, t); }, log_);

@@ -285,8 +285,14 @@ TEST(DataSafety, EveryRowOfTheExitCodeTableHappens) {
       {"plot 1", {{"", "plot --imu-csv " + q(d + "/bad.csv") + " --out " + q(d + "/p.png")}}},
       {"plot 2", {{"", plot + " --frame up"}}},
       {"plot 3", {{"", plot + " --keep-csv /dev/full/x"}}},
-      {"calibrate 1", {{"", "calibrate show --cal /nonexistent/cal.toml"}}},
-      {"calibrate 2", {{"", "calibrate gyro --out " + q(d + "/c.toml")}}},
+      {"calibrate 1",
+       {{"", "calibrate show --cal /nonexistent/cal.toml"},
+        {"", "calibrate gyro --serial /dev/nonexistent-ahrs --script /dev/null --base " + q(cal) +
+                 " --out " + q(d + "/c.toml")}}},
+      {"calibrate 2",
+       {{"", "calibrate gyro --out " + q(d + "/c.toml")},
+        {"", "calibrate accel --serial /dev/nonexistent-ahrs --base " + q(cal) + " --out " +
+                 q(d + "/c.toml") + " < /dev/null"}}},
       {"calibrate 3", {{"", "calibrate record --cal " + q(cal) + " --out /dev/full"}}},
   };
   const auto rows = exit_code_table();

@@ -6,3 +6,10 @@ ahrs_add_gtest(test_cal_cli SOURCES test_cal_cli.cpp LIBS ahrs_cal ahrs_common E
                LABELS integration)
 target_compile_definitions(test_cal_cli PRIVATE AHRS_BIN="$<TARGET_FILE:ahrs>")
 add_dependencies(test_cal_cli ahrs)
+# The guided calibration against the simulated board on a pty (real time: about 90 s).
+ahrs_add_gtest(test_guided_cal SOURCES test_guided_cal.cpp
+               LIBS ahrs_cal ahrs_sim ahrs_board_sim ahrs_common
+               LABELS integration TIMEOUT 300)
+target_compile_definitions(test_guided_cal PRIVATE AHRS_BIN="$<TARGET_FILE:ahrs>"
+                           AHRS_BOARD_SIM="$<TARGET_FILE:ahrs-board-sim>")
+add_dependencies(test_guided_cal ahrs ahrs-board-sim)

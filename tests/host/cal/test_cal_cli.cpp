@@ -196,5 +196,50 @@ TEST_F(CalCli, ErrorsAreClear) {
   EXPECT_FALSE(fs::exists(path("cal.toml")));  // nothing written on failure
 }
 
+// Six positions (x, y, z down then up), 500 samples each with accel noise of `noise_codes` std,
+// 150 samples of handling between them.
+void write_six_positions(const std::string& file, double noise_codes, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0, noise_codes), handling(0, 2000);
+  const Vector3d north = kMagCentre + mag_w().inverse() * Vector3d(0.6, 0, 0);
+  std::ofstream f(file);
+  f << "a_x,a_y,a_z,g_x,g_y,g_z,m_x,m_y,m_z\n";
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int down = 0; down < 2; ++down) {
+      for (int k = 0; k < 150; ++k) {
+        write_row(f, kAccelNull + Vector3d(handling(rng), handling(rng), handling(rng)), kGyroNull,
+                  north);
+      }
+      Vector3d v = Vector3d::Zero();
+      v[axis] = down ? 9.81 : -9.81;
+      const Vector3d c = kAccelNull + v.cwiseQuotient(kAccelScale);
+      for (int k = 0; k < 500; ++k) {
+        write_row(f, c + Vector3d(noise(rng), noise(rng), noise(rng)), kGyroNull, north);
+      }
+    }
+  }
+}
+
+// The simulator's accelerometer noise is about 20 codes, above the default --still-std of 8: the
+// threshold adapts to the measured noise and says so; a --still-std given too low is kept and
+// the output suggests a value.
+TEST_F(CalCli, AccelStillThresholdFollowsTheNoise) {
+  write_six_positions(path("six.csv"), 20.0, 3);
+  CmdResult r = run_ahrs("calibrate accel --codes " + path("six.csv") + " --base " +
+                         path("base.toml") + " --out " + path("cal.toml"));
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("accel noise 2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("still threshold 6"), std::string::npos) << r.output;  // 3 x ~20
+  EXPECT_NE(r.output.find("6 still positions"), std::string::npos) << r.output;
+  fs::remove(path("cal.toml"));
+  r = run_ahrs("calibrate accel --codes " + path("six.csv") + " --base " + path("base.toml") +
+               " --out " + path("cal.toml") + " --still-std 8");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("still threshold 8.0 codes (--still-std)"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("try --still-std 6"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("cal.toml")));
+}
+
 }  // namespace
 }  // namespace ahrs::cal

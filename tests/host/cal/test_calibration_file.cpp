@@ -163,6 +163,9 @@ TEST(CalibrationFile, ErrorsNameTheKey) {
        "1"},
       {"matrix = [[1,0,0],[0,-1,0],[0,0,-1]]", "matrix = [[1,0,0],[1,0,0],[0,0,-1]]",
        "calibration.toml:14: mounting.matrix: not a signed permutation"},
+      // A reflection (determinant -1) is a signed permutation but no mounting: refused.
+      {"matrix = [[1,0,0],[0,-1,0],[0,0,-1]]", "matrix = [[1,0,0],[0,1,0],[0,0,-1]]",
+       "calibration.toml:14: mounting.matrix: determinant -1: a reflection, not a rotation"},
       {"matrix = [[1,0,0],[0,-1,0],[0,0,-1]]", "matrix = [[1,0,0],[0,-1,0]]",
        "calibration.toml:14: mounting.matrix: expected an array of 3 rows, got an array of 2"},
       {"[mounting]", "[mounting.extra]\n[mountingx]",
@@ -200,6 +203,11 @@ TEST(CalibrationFile, ToInputRangeChecks) {
   g = *f;
   g.g_mps2 = 3000;
   EXPECT_FALSE(HostCalibration::from_file(g).ok());
+  g = *f;
+  g.mounting = {{{1, 0, 0}, {0, 1, 0}, {0, 0, -1}}};  // a reflection
+  in = to_input(g);
+  ASSERT_FALSE(in.ok());
+  EXPECT_NE(in.message().find("mounting.matrix: determinant -1"), std::string::npos) << in.error();
 }
 
 TEST(HostCalibration, AppliesFixedPointThenCorrection) {

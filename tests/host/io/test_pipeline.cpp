@@ -205,6 +205,32 @@ TEST(Pipeline, PaperFramesUseTheRateAndArrivalGaps) {
   EXPECT_LE(h.records[30].lost, 35u);
 }
 
+// A 1 kHz capture replayed without --rate: the pipeline starts at the nominal 100 Hz, so the
+// start-up null would judge 1 kHz noise at 100 Hz bounds and refuse it again and again (then the
+// nominal null). Waiting for the board's rate, the samples before its first status are held and
+// then measured at 1 kHz: the null is measured at once, no refusal, no sample lost.
+TEST(Pipeline, TheStartUpNullWaitsForTheBoardsRate) {
+  PipelineConfig c;
+  c.calibration = test::host_calibration(false);
+  c.still_s = 0.5;
+  c.wait_for_board_rate = true;
+  Harness h(c);
+  ahrs::BoardStatus st;
+  st.sample_rate_hz = 1000;
+  char buf[ahrs::kMaxStatusLength];
+  for (std::uint16_t k = 0; k < 600; ++k) {
+    RawSample s = level_sample();
+    s[Channel::kGyroX] = static_cast<std::uint16_t>(k % 2 ? 32768 + 300 : 32768 - 300);
+    h.bytes(kT0 + k * 1000, frame_text(s, ahrs::FrameForm::kChecked, k));
+    if (k == 299) h.bytes(kT0 + k * 1000, std::string(buf, ahrs::encode_status(st, buf)));
+  }
+  EXPECT_EQ(h.p->rate_hz(), 1000.0);
+  EXPECT_EQ(h.p->null_state(), NullState::kMeasured);
+  EXPECT_EQ(h.p->stats().null_attempts_failed, 0u);
+  EXPECT_EQ(h.p->stats().null_samples, 500u);
+  EXPECT_EQ(h.records.size(), 100u);
+}
+
 TEST(Pipeline, BoardStatusRateIsAdopted) {
   Harness h(config_with_null());
   ahrs::BoardStatus st;

@@ -1,6 +1,7 @@
 // ahrs-board-sim: the sensor-board firmware running on Linux against the emulated ADS8344 pair
 // and a sensor model (docs/simulated-board.md). Flags as in the team conventions:
-//   --scenario still|turn|cart|fast-rotation|carried-magnet|tapping  --scenario-file FILE
+//   --scenario still|turn|cart|fast-rotation|carried-magnet|tapping|positions
+//   --scenario-file FILE
 //   --rate HZ  --form checked|paper
 //   --baud N  --out pty|stdout|FILE|TTY  --can IFACE  --can-base-id 0xNNN  --duration S
 //   --fast  --seed N  --truth FILE  --write-calibration FILE
@@ -63,9 +64,10 @@ int main(int argc, char** argv) {
   bool no_status = false;
   cli.add_option("--scenario", scenario,
                  "still | turn | cart (the paper's flower bed) | fast-rotation | carried-magnet | "
-                 "tapping")
-      ->check(
-          CLI::IsMember({"still", "turn", "cart", "fast-rotation", "carried-magnet", "tapping"}));
+                 "tapping | positions (a guided calibration session; [positions] of the "
+                 "scenario file)")
+      ->check(CLI::IsMember(
+          {"still", "turn", "cart", "fast-rotation", "carried-magnet", "tapping", "positions"}));
   cli.add_option("--scenario-file", scenario_file, "TOML overriding scenario and sensor errors")
       ->check(CLI::ExistingFile);
   cli.add_option("--rate", opt.rate_hz, "sample rate, Hz")->check(CLI::Range(1, 1000));

@@ -19,8 +19,8 @@ using host::TomlTable;
 using sim::TriadErrors;
 
 // In the order of sim::ScenarioKind.
-constexpr std::array<std::string_view, 6> kScenarioNames = {
-    "still", "turn", "cart", "fast-rotation", "carried-magnet", "tapping"};
+constexpr std::array<std::string_view, 7> kScenarioNames = {
+    "still", "turn", "cart", "fast-rotation", "carried-magnet", "tapping", "positions"};
 constexpr Range kPositive{0, 1e308, /*lo_open=*/true};
 constexpr Range kNonNegative{0, 1e308};
 
@@ -100,6 +100,10 @@ Expected<void> read_mounting(const TomlTable& root, sim::SensorModelConfig& sm) 
     if (row_count != std::array<int, 3>{1, 1, 1} || col_count != std::array<int, 3>{1, 1, 1}) {
       return t.error("matrix", "must be a signed permutation (entries -1/0/1)");
     }
+    const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                       m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                       m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    if (det != 1) return t.error("matrix", "determinant -1: a reflection, not a rotation");
     for (std::size_t r = 0; r < 3; ++r) {
       for (std::size_t c = 0; c < 3; ++c) sm.mounting[r][c] = static_cast<int>(m[r][c]);
     }
@@ -163,6 +167,29 @@ Expected<void> read_failure_classes(const TomlTable& root, sim::ScenarioConfig& 
       });
 }
 
+// [positions]: the guided calibration session the simulated board follows.
+Expected<void> read_positions(const TomlTable& root, sim::ScenarioConfig& sc) {
+  return read_table(
+      root, "positions", {"steps", "hold_s", "move_s", "sweep_s", "lead_in_s", "lead_out_s"},
+      [&](const TomlTable& t) {
+        std::string steps;
+        return t.get("steps", steps)
+            .and_then([&]() -> Expected<void> {
+              if (!t.has("steps")) return {};
+              std::string bad;
+              if (sim::parse_poses(steps, sc.poses, bad)) return {};
+              return t.error("steps", "\"" + bad +
+                                          "\" is not a step (x-down x-up y-down y-up z-down z-up "
+                                          "level sweep, separated by spaces)");
+            })
+            .and_then([&] { return t.get("hold_s", sc.hold_s, kPositive); })
+            .and_then([&] { return t.get("move_s", sc.move_s, kPositive); })
+            .and_then([&] { return t.get("sweep_s", sc.sweep_s, kPositive); })
+            .and_then([&] { return t.get("lead_in_s", sc.lead_in_s, kNonNegative); })
+            .and_then([&] { return t.get("lead_out_s", sc.lead_out_s, kNonNegative); });
+      });
+}
+
 Expected<void> read_motion(const TomlTable& root, sim::ScenarioConfig& sc) {
   return read_table(root, "still", {"duration_s", "roll_deg", "pitch_deg"},
                     [&](const TomlTable& t) {
@@ -196,6 +223,7 @@ Expected<void> read_motion(const TomlTable& root, sim::ScenarioConfig& sc) {
             });
       })
       .and_then([&] { return read_failure_classes(root, sc); })
+      .and_then([&] { return read_positions(root, sc); })
       .and_then([&] {
         return read_table(
             root, "field", {"strength_gauss", "dip_deg", "declination_deg"},
@@ -222,8 +250,8 @@ host::Expected<void> load_scenario_file(const std::string& path, SimOptions& opt
   SimOptions o = opt;  // all or nothing
   sim::SensorModelConfig& sm = o.sensors;
   auto s = root.only({"scenario", "seed", "g_mps2", "heading_deg", "still", "turn", "cart",
-                      "fast_rotation", "carried_magnet", "tapping", "field", "gyro", "accel", "mag",
-                      "mounting"})
+                      "fast_rotation", "carried_magnet", "tapping", "positions", "field", "gyro",
+                      "accel", "mag", "mounting"})
                .and_then([&] { return read_top_level(root, o); })
                .and_then([&] { return read_motion(root, o.scenario); })
                .and_then([&] { return read_sensor(root, kGyroKeys, sm, sm.gyro); })

@@ -34,6 +34,17 @@ constexpr KindName kKindNames[] = {
     {ScenarioKind::kFastRotation, "fast-rotation"},
     {ScenarioKind::kCarriedMagnet, "carried-magnet"},
     {ScenarioKind::kTapping, "tapping"},
+    {ScenarioKind::kPositions, "positions"},
+};
+
+struct PoseName {
+  Pose pose;
+  const char* name;
+};
+constexpr PoseName kPoseNames[] = {
+    {Pose::kXDown, "x-down"}, {Pose::kXUp, "x-up"},     {Pose::kYDown, "y-down"},
+    {Pose::kYUp, "y-up"},     {Pose::kZDown, "z-down"}, {Pose::kZUp, "z-up"},
+    {Pose::kLevel, "level"},  {Pose::kSweep, "sweep"},
 };
 }  // namespace
 
@@ -45,6 +56,33 @@ bool parse_scenario_kind(const char* text, ScenarioKind& out) {
     }
   }
   return false;
+}
+
+bool parse_poses(const std::string& text, std::vector<Pose>& out, std::string& bad) {
+  std::vector<Pose> poses;
+  std::size_t i = 0;
+  while (i < text.size()) {
+    if (text[i] == ' ' || text[i] == ',') {
+      ++i;
+      continue;
+    }
+    const std::size_t end = text.find_first_of(" ,", i);
+    const std::string word = text.substr(i, end == std::string::npos ? end : end - i);
+    i = end == std::string::npos ? text.size() : end;
+    const auto* p = std::find_if(std::begin(kPoseNames), std::end(kPoseNames),
+                                 [&](const PoseName& n) { return word == n.name; });
+    if (p == std::end(kPoseNames)) {
+      bad = word;
+      return false;
+    }
+    poses.push_back(p->pose);
+  }
+  if (poses.empty()) {
+    bad = "(empty)";
+    return false;
+  }
+  out = std::move(poses);
+  return true;
 }
 
 const char* to_string(ScenarioKind k) {
@@ -100,6 +138,11 @@ Scenario::Scenario(const ScenarioConfig& config) : cfg_(config) {
       break;
     case ScenarioKind::kTapping:
       motion_s_ = cfg_.tapping_s;
+      duration_s_ = cfg_.lead_in_s + motion_s_ + cfg_.lead_out_s;
+      break;
+    case ScenarioKind::kPositions:
+      for (const Pose p : cfg_.poses)
+        motion_s_ += p == Pose::kSweep ? cfg_.sweep_s : cfg_.move_s + cfg_.hold_s;
       duration_s_ = cfg_.lead_in_s + motion_s_ + cfg_.lead_out_s;
       break;
     case ScenarioKind::kCart: {
@@ -186,6 +229,7 @@ Scenario::Euler Scenario::euler(double t) const {
     case ScenarioKind::kTapping:
       return sweep(t);
     case ScenarioKind::kFastRotation:  // fast_rotation_at()
+    case ScenarioKind::kPositions:     // positions_at()
       break;
     case ScenarioKind::kStill:
       e.roll = cfg_.still_roll_deg * kDeg;
@@ -286,6 +330,11 @@ Truth Scenario::fast_rotation_at(double t) const {
       rate = {axis[0] * w, axis[1] * w, axis[2] * w};
     }
   }
+  return rotation_truth(q, rate);
+}
+
+Truth Scenario::rotation_truth(const Quat& q_in, const Vec3& rate) const {
+  Quat q = q_in;
   if (q[0] < 0) {
     for (double& c : q) c = -c;
   }
@@ -300,6 +349,87 @@ Truth Scenario::fast_rotation_at(double t) const {
   tr.specific_force_mps2 = rotate_to_body(q, {0, 0, -cfg_.g_mps2});
   tr.field_gauss = rotate_to_body(q, field_ned(cfg_.field));
   return tr;
+}
+
+namespace {
+
+/// The attitude of a calibration position at heading `yaw` (rad): C_bn = Rz(yaw) R_pose.
+Quat pose_q(Pose p, double yaw) {
+  const Quat h = quat_axis_angle({0, 0, 1}, yaw);
+  switch (p) {
+    case Pose::kXDown:  // pitch -90 deg: x along +down
+      return quat_mul(h, quat_axis_angle({0, 1, 0}, -kPi / 2));
+    case Pose::kXUp:
+      return quat_mul(h, quat_axis_angle({0, 1, 0}, kPi / 2));
+    case Pose::kYDown:  // roll +90 deg: y along +down
+      return quat_mul(h, quat_axis_angle({1, 0, 0}, kPi / 2));
+    case Pose::kYUp:
+      return quat_mul(h, quat_axis_angle({1, 0, 0}, -kPi / 2));
+    case Pose::kZUp:
+      return quat_mul(h, quat_axis_angle({1, 0, 0}, kPi));
+    case Pose::kZDown:
+    case Pose::kLevel:
+    case Pose::kSweep:
+      break;
+  }
+  return h;
+}
+
+Quat slerp(const Quat& a, Quat b, double u) {
+  double d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
+  if (d < 0) {
+    for (double& c : b) c = -c;
+    d = -d;
+  }
+  const double th = std::acos(std::min(1.0, d));
+  if (th < 1e-9) return a;
+  const double wa = std::sin((1 - u) * th) / std::sin(th), wb = std::sin(u * th) / std::sin(th);
+  return {wa * a[0] + wb * b[0], wa * a[1] + wb * b[1], wa * a[2] + wb * b[2],
+          wa * a[3] + wb * b[3]};
+}
+
+/// The tumble of a sweep step after the fraction u (0..1) of it, relative to its start.
+Quat tumble(double u) {
+  // One turn about x carrying 5.5 turns about y: the field's direction in the board passes
+  // through all 48 coverage cells (coverage.hpp) at a dip of 60 deg.
+  return quat_mul(quat_axis_angle({1, 0, 0}, 2 * kPi * u),
+                  quat_axis_angle({0, 1, 0}, 2 * kPi * 5.5 * u));
+}
+
+}  // namespace
+
+Quat Scenario::positions_q(double t) const {
+  const double yaw = cfg_.heading_deg * kDeg;
+  Quat q = pose_q(Pose::kLevel, yaw);
+  double t0 = cfg_.lead_in_s;
+  for (const Pose p : cfg_.poses) {
+    if (p == Pose::kSweep) {
+      if (t < t0 + cfg_.sweep_s) return quat_mul(q, tumble(std::max(0.0, t - t0) / cfg_.sweep_s));
+      q = quat_mul(q, tumble(1.0));
+      t0 += cfg_.sweep_s;
+      continue;
+    }
+    const Quat target = pose_q(p, yaw);
+    if (t < t0 + cfg_.move_s) {
+      const double u = std::clamp((t - t0) / cfg_.move_s, 0.0, 1.0);
+      return slerp(q, target, u * u * (3 - 2 * u));  // smoothstep: no rate step at the ends
+    }
+    q = target;
+    t0 += cfg_.move_s + cfg_.hold_s;
+    if (t < t0) return q;
+  }
+  return q;
+}
+
+Truth Scenario::positions_at(double t) const {
+  // The body rate from the attitude: q(t-h)* q(t+h) = [cos, sin * axis], rate = 2 vec / 2h.
+  constexpr double h = 1e-4;
+  const Quat a = positions_q(t - h), b = positions_q(t + h);
+  Quat d = quat_mul({a[0], -a[1], -a[2], -a[3]}, b);
+  if (d[0] < 0) {
+    for (double& c : d) c = -c;
+  }
+  return rotation_truth(positions_q(t), {d[1] / h, d[2] / h, d[3] / h});
 }
 
 void Scenario::add_disturbances(double t, Truth& tr) const {
@@ -322,8 +452,8 @@ void Scenario::add_disturbances(double t, Truth& tr) const {
 
 Truth Scenario::at(double t_s) const {
   const double t = std::clamp(t_s, 0.0, duration_s_);
-  if (cfg_.kind == ScenarioKind::kFastRotation) {
-    Truth tr = fast_rotation_at(t);
+  if (cfg_.kind == ScenarioKind::kFastRotation || cfg_.kind == ScenarioKind::kPositions) {
+    Truth tr = cfg_.kind == ScenarioKind::kPositions ? positions_at(t) : fast_rotation_at(t);
     tr.t_s = t_s;
     return tr;
   }

@@ -59,6 +59,16 @@ struct StillSegment {
 std::vector<StillSegment> find_still_segments(const std::vector<RawSample>& samples,
                                               const StillSegmentConfig& config = {});
 
+/// The accelerometer's noise in a recording: the lower quartile over the windows of `window`
+/// samples of the largest accel axis std, codes. In a calibration recording most of the time is
+/// still, so the quietest quarter of the windows is the sensor's noise, not the handling.
+/// 0 for fewer than one window.
+double accel_noise_codes(const std::vector<RawSample>& samples, std::size_t window);
+
+/// The still threshold for a noise level: kStillNoiseFactor times the noise, at least `floor`.
+inline constexpr double kStillNoiseFactor = 3.0;
+double still_threshold_codes(double noise_codes, double floor);
+
 // -------------------------------------------------------------------------------------------
 // Accelerometer.
 
@@ -91,6 +101,9 @@ struct EllipsoidFitConfig {
 /// do not span an ellipsoid (a flat sweep), a non-positive-definite solution.
 host::Expected<AffineModel> fit_mag_ellipsoid(const std::vector<Vector3>& mag_codes,
                                               const EllipsoidFitConfig& config = {});
+
+/// The codes where the model gives zero: -T^-1 b (the ellipsoid's centre, the hard iron).
+Vector3 zero_codes(const AffineModel& model);
 
 // -------------------------------------------------------------------------------------------
 // Into the calibration file.

@@ -21,6 +21,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "ahrs/board_status.hpp"
 #include "ahrs/cal/calibration_file.hpp"
@@ -46,6 +47,9 @@ struct PipelineConfig {
   NavFrame frame = NavFrame::kNed;
   double rate_hz = 100.0;        ///< board sample rate until the board reports its own
   bool adopt_board_rate = true;  ///< use the rate from the board's status message
+  /// Hold the samples of the start-up null until the board's status gives its rate (a recorded
+  /// capture replayed without --rate): see Pipeline::holding_.
+  bool wait_for_board_rate = false;
   ahrs::CanLayout can_layout{};  ///< CAN IDs (base 0x100 by default)
   /// false: no start-up gyro null at all (`ahrs record` estimates nothing: no null messages,
   /// no "no still start-up" warning, no gyro null in the status line).
@@ -129,6 +133,8 @@ class Pipeline {
   /// The start-up null, calibration, estimate and record of a sample the clock placed.
   void process(const SampleFrame& frame, const SampleTime& time);
   void set_rate(double rate_hz);
+  /// Ends the wait for the board's rate: the held samples go on, in order.
+  void release_held();
 
   PipelineConfig cfg_;
   cal::HostCalibration cal_;
@@ -138,6 +144,14 @@ class Pipeline {
   SampleClock clock_;
   StartupNull null_;
   std::uint32_t pending_lost_ = 0;  // lost since the last record
+  // While the start-up null is to be measured and the board's rate is not known yet (no status
+  // message so far), samples wait here: a null judged at a wrong rate is refused (1 kHz noise at
+  // the 100 Hz bounds) and falls back to the nominal one. Released by the first status message,
+  // or after kHoldMaxS of arrival time or kHoldMaxSamples (a board that sends no status).
+  static constexpr double kHoldMaxS = 1.5;
+  static constexpr std::size_t kHoldMaxSamples = 3000;
+  bool holding_ = false;
+  std::vector<SampleFrame> held_;
 
   std::optional<ahrs::BoardStatus> board_status_;
   ahrs::BoardStatus can_status_{};

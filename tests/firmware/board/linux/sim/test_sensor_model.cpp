@@ -386,6 +386,7 @@ TEST(ScenarioFile, ErrorsNameTheProblem) {
       {"[cart]\nradius_m = \"big\"\n", "radius_m"},
       {"[gyro]\nbias_dps = [1, 2]\n", "bias_dps"},
       {"[mounting]\nmatrix = [[1, 1, 0], [0, 1, 0], [0, 0, 1]]\n", "signed permutation"},
+      {"[mounting]\nmatrix = [[1, 0, 0], [0, 1, 0], [0, 0, -1]]\n", "determinant -1"},
       {"[accel]\nsensitivity_v_per_g = -1\n", "sensitivity"},
       {"this is not toml\n", "fw_sm_bad.toml:1"},
   };

@@ -25,11 +25,20 @@
 //          `tap_period_s` (also through the rest after it): a 10 ms half-sine impulse of `tap_mps2`
 //          along body y with an angular jolt of 30 deg/s about x and its return. Its sensor
 //          defaults: a +-6 g accelerometer.
+//   positions  a guided calibration session to follow (`ahrs calibrate accel|mag|gyro --serial`):
+//          still lead-in lying level, then the `steps` in order: each a move of `move_s` (a
+//          smooth rotation) into a position, then a hold of `hold_s`. A position is one of the
+//          six "axis down/up" ones (x-down: the board's x axis points straight down); `sweep`
+//          is a tumble of `sweep_s` through all orientations (one turn about x carrying 5.5
+//          turns about y, so that the field's direction in the board covers the sphere);
+//          `level` lies flat (z down) at the initial heading. Then the last state holds.
 // The specific force includes the path's tangential and centripetal accelerations.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <string>
+#include <vector>
 
 namespace ahrs::sim {
 
@@ -41,11 +50,19 @@ enum class ScenarioKind : std::uint8_t {
   kCart,
   kFastRotation,
   kCarriedMagnet,
-  kTapping
+  kTapping,
+  kPositions
 };
 
-/// Parses "still" / "turn" / "cart" / "fast-rotation" / "carried-magnet" / "tapping"; false for
-/// anything else.
+/// One step of the positions scenario.
+enum class Pose : std::uint8_t { kXDown, kXUp, kYDown, kYUp, kZDown, kZUp, kLevel, kSweep };
+
+/// Parses a space-separated list of "x-down x-up y-down y-up z-down z-up level sweep"; false
+/// (with `bad` the first word not understood) on anything else or an empty list.
+bool parse_poses(const std::string& text, std::vector<Pose>& out, std::string& bad);
+
+/// Parses "still" / "turn" / "cart" / "fast-rotation" / "carried-magnet" / "tapping" /
+/// "positions"; false for anything else.
 bool parse_scenario_kind(const char* text, ScenarioKind& out);
 const char* to_string(ScenarioKind k);
 
@@ -98,6 +115,13 @@ struct ScenarioConfig {
   double tap_period_s = 0.7;
   double tap_mps2 = 20.0;
   double tapping_s = 80.0;  ///< motion (with taps) after the lead-in
+
+  // positions
+  std::vector<Pose> poses{Pose::kXDown, Pose::kXUp, Pose::kYDown, Pose::kYUp,
+                          Pose::kZDown, Pose::kZUp, Pose::kSweep, Pose::kLevel};
+  double hold_s = 4.0;    ///< still in each position
+  double move_s = 1.5;    ///< turning into it
+  double sweep_s = 40.0;  ///< the tumble of a `sweep` step
 };
 
 /// Truth at one instant.
@@ -129,6 +153,10 @@ class Scenario {
   Euler euler(double t) const;
   Euler sweep(double t) const;  // carried-magnet and tapping motions
   Truth fast_rotation_at(double t) const;
+  Truth positions_at(double t) const;
+  /// The truth of a pure rotation (no acceleration): attitude `q`, body rate `rate`.
+  Truth rotation_truth(const std::array<double, 4>& q, const Vec3& rate) const;
+  std::array<double, 4> positions_q(double t) const;
   void add_disturbances(double t, Truth& tr) const;
   Vec3 nav_accel(double t) const;  // NED acceleration of the board, m/s^2
   // cart path: arc length s(t), speed, acceleration along the path
