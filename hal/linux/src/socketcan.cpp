@@ -136,9 +136,14 @@ Status SocketCan::open(const std::string& interface, const SocketCanOptions& opt
   const int own = options.receive_own ? 1 : 0;
   ::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_LOOPBACK, &loopback, sizeof loopback);
   ::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, &own, sizeof own);
-  if (options.rcvbuf_bytes > 0) {
+  if (options.rcvbuf_bytes > 0 &&
+      ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &options.rcvbuf_bytes,
+                   sizeof options.rcvbuf_bytes) != 0) {
+    // Without CAP_NET_ADMIN: as much as net.core.rmem_max allows.
     ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &options.rcvbuf_bytes, sizeof options.rcvbuf_bytes);
   }
+  socklen_t len = sizeof rcvbuf_bytes_;
+  if (::getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcvbuf_bytes_, &len) != 0) rcvbuf_bytes_ = 0;
 
   const int on = 1;
   timestamp_ns_ = ::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) == 0;
@@ -165,6 +170,7 @@ void SocketCan::close() {
     ::close(fd_);
     fd_ = -1;
   }
+  rcvbuf_bytes_ = 0;
 }
 
 bool SocketCan::interface_up() const {

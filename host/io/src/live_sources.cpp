@@ -145,12 +145,18 @@ class SerialSource final : public ReconnectingSource {
 
 class CanSource final : public ReconnectingSource {
  public:
+  /// Socket receive buffer asked for (the kernel grants twice that): a stall of this process of
+  /// more than 10 s at the board's 100 Hz (300 frames a second) loses nothing, against about
+  /// 0.9 s with the kernel's default buffer (docs/host.md, SocketCan test).
+  static constexpr int kReceiveBufferBytes = 2 * 1024 * 1024;
+
   CanSource(std::string interface, std::uint16_t base_id)
       : interface_(std::move(interface)), base_id_(base_id) {
     for (std::uint32_t i = 0; i < ahrs::kIdCount; ++i) {
       options_.filters.push_back({.id = base_id_ + i, .mask = 0x7FF, .extended = false});
     }
     options_.error_frames = true;
+    options_.rcvbuf_bytes = kReceiveBufferBytes;
   }
 
   host::Expected<void> start(bool wait) {

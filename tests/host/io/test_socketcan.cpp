@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <ctime>
+#include <iostream>
 #include <string>
 #include <vector>
 
@@ -88,6 +89,53 @@ TEST(SocketCan, FilterTimestampsAndCounters) {
   EXPECT_EQ(ids, (std::vector<std::uint32_t>{0x100u, 0x101u}));
   EXPECT_EQ(rx.counters().frames, 2u);
   EXPECT_EQ(rx.counters().kernel_drops, 0u);
+}
+
+// A burst that the process does not read in time (a stalled reader): the kernel keeps it in the
+// socket's receive buffer. With the host's buffer (CanSource asks for 2 MiB) a burst of 3000
+// frames (7.5 s of the board at 100 Hz) arrives whole; with the kernel default it does not, and
+// the loss is counted (SO_RXQ_OVFL), not silent.
+std::size_t drain(SocketCan& rx) {
+  std::size_t n = 0;
+  while (rx.receive_detailed(0).ok()) ++n;
+  return n;
+}
+
+TEST(SocketCan, ReceiveBufferRidesOutAStalledReader) {
+  AHRS_REQUIRE_VCAN();
+  const std::string iface = test::can_test_iface();
+  hal::posix::SocketCanOptions big;
+  big.rcvbuf_bytes = 2 * 1024 * 1024;
+  SocketCan rx_big, rx_default, tx;
+  ASSERT_TRUE(rx_big.open(iface, big).ok()) << rx_big.error_text();
+  ASSERT_TRUE(rx_default.open(iface).ok()) << rx_default.error_text();
+  ASSERT_TRUE(tx.open(iface).ok()) << tx.error_text();
+  if (::geteuid() == 0) {
+    EXPECT_GE(rx_big.rcvbuf_bytes(), big.rcvbuf_bytes);  // SO_RCVBUFFORCE granted
+  }
+  EXPECT_GT(rx_big.rcvbuf_bytes(), rx_default.rcvbuf_bytes());
+  constexpr std::size_t kBurst = 3000;
+  hal::CanFrame f;
+  f.id = 0x100;
+  f.dlc = 8;
+  for (std::size_t i = 0; i < kBurst; ++i) {
+    f.data[0] = static_cast<std::byte>(i);
+    ASSERT_TRUE(tx.send(f).ok()) << tx.error_text();
+  }
+  const std::size_t got_big = drain(rx_big);
+  const std::size_t got_default = drain(rx_default);
+  // The drop count rides on the next frame queued after the losses (SO_RXQ_OVFL).
+  f.id = 0x101;
+  ASSERT_TRUE(tx.send(f).ok()) << tx.error_text();
+  ASSERT_TRUE(rx_big.receive_detailed(1000).ok());
+  ASSERT_TRUE(rx_default.receive_detailed(1000).ok());
+  std::cout << "burst " << kBurst << ": buffer " << rx_big.rcvbuf_bytes() << " B kept " << got_big
+            << ", default " << rx_default.rcvbuf_bytes() << " B kept " << got_default
+            << " (kernel drops " << rx_default.counters().kernel_drops << ")\n";
+  EXPECT_EQ(got_big, kBurst);
+  EXPECT_EQ(rx_big.counters().kernel_drops, 0u);
+  EXPECT_LT(got_default, kBurst);
+  EXPECT_EQ(got_default + rx_default.counters().kernel_drops, kBurst);  // every loss counted
 }
 
 SessionConfig can_config(const std::string& iface) {

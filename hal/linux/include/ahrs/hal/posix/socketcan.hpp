@@ -48,7 +48,10 @@ struct SocketCanOptions {
   bool error_frames = true;          ///< also receive controller error frames (counted)
   bool loopback = true;              ///< CAN_RAW_LOOPBACK: other sockets here see our frames
   bool receive_own = false;          ///< CAN_RAW_RECV_OWN_MSGS: this socket sees its own frames
-  int rcvbuf_bytes = 0;              ///< SO_RCVBUF request (0: kernel default)
+  /// Receive buffer request (0: kernel default). SO_RCVBUFFORCE first (allowed with
+  /// CAP_NET_ADMIN, past net.core.rmem_max), else SO_RCVBUF (capped at rmem_max). The kernel
+  /// doubles the figure for its bookkeeping; rcvbuf_bytes() tells what was granted.
+  int rcvbuf_bytes = 0;
 };
 
 /// A received frame with what recvmsg told about it.
@@ -106,6 +109,8 @@ class SocketCan : public hal::CanBus {
 
   /// Kernel's per-socket receive timestamp capability in use: "ns" (SO_TIMESTAMPNS), "us".
   [[nodiscard]] const char* timestamp_kind() const { return timestamp_ns_ ? "ns" : "us"; }
+  /// The receive buffer the kernel granted (getsockopt SO_RCVBUF), bytes; 0 when not open.
+  [[nodiscard]] int rcvbuf_bytes() const { return rcvbuf_bytes_; }
 
  private:
   Status DoSend(const hal::CanFrame& frame) override;
@@ -118,6 +123,7 @@ class SocketCan : public hal::CanBus {
   int fd_ = -1;
   std::string interface_;
   bool timestamp_ns_ = true;
+  int rcvbuf_bytes_ = 0;
   bool link_down_ = false;
   bool needs_reopen_ = false;
   hal::CanBusState state_ = hal::CanBusState::kErrorActive;
