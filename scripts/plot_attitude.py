@@ -11,13 +11,17 @@ TRUTH: any CSV with t and either roll_deg, pitch_deg, yaw_deg (ahrs-board-sim --
 pitch, yaw, or a quaternion qw, qx, qy, qz (e.g. a BROAD trial, sensor-to-ENU); NaN rows are gaps.
 The truth must be in the same navigation frame as the estimates (NED, or ENU with --frame enu).
 Files ending in .gz are read compressed.
+The PNG is written beside --out and renamed into place (a failure leaves an existing file as it
+was); a device or other non-regular --out is written directly. Exit 3 when --out cannot be written.
 """
 
 import argparse
 import csv
 import gzip
 import math
+import os
 import sys
+import tempfile
 
 import matplotlib
 
@@ -135,8 +139,30 @@ def main():
     if args.title:
         fig.suptitle(args.title)
     fig.tight_layout()
-    fig.savefig(args.out, dpi=110)
+    try:
+        save_png(fig, args.out)
+    except OSError as e:
+        print(f"plot_attitude: {args.out}: cannot be written: {e.strerror or e}", file=sys.stderr)
+        sys.exit(3)
     print(f"plot_attitude: wrote {args.out}", file=sys.stderr)
+
+
+def save_png(fig, out):
+    """The figure to OUT: through a temporary file beside it, fsynced, then renamed into place."""
+    if os.path.exists(out) and not os.path.isfile(out):
+        fig.savefig(out, dpi=110, format="png")
+        return
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(out) or ".",
+                               prefix="." + os.path.basename(out) + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            fig.savefig(f, dpi=110, format="png")
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, out)
+    except BaseException:
+        os.unlink(tmp)
+        raise
 
 
 if __name__ == "__main__":

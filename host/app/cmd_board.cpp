@@ -122,7 +122,7 @@ void run_set() {
 
 void run_write() {
   auto h = cal::HostCalibration::load(g_cal_in);
-  if (!h) fail(1, h.error());
+  if (!h) fail(2, h.error());  // a bad calibration file: a bad argument, as for `run`
   auto c = connect();
   must(c->write_calibration(h->fixed()));
   std::printf(
@@ -138,7 +138,7 @@ void run_read() {
   auto c = connect();
   const Calibration cal = must(c->read_calibration());
   const cal::CalibrationFile f = must(cal::file_from_record(cal));
-  must(cal::save_calibration_file(g_cal_out, f));
+  if (auto saved = cal::save_calibration_file(g_cal_out, f); !saved) fail(3, saved.error());
   std::printf("wrote %s from the board's record (CRC-32 0x%08X)\n", g_cal_out.c_str(),
               ahrs::make_record(cal).crc32);
 }

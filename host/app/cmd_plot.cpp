@@ -135,6 +135,11 @@ void run_plot(const PlotOptions& o) {
     std::error_code ec;
     fs::remove_all(dir, ec);
   }
+  if (rc == 3) {  // the script's "--out cannot be written"
+    fail(3, o.out +
+                ": cannot be written (the plot script said why above); an existing file of "
+                "that name stays as it was");
+  }
   if (rc != 0) fail(1, "plot script failed (exit " + std::to_string(rc) + ")");
 }
 

@@ -9,3 +9,12 @@ add_test(NAME lint_format
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(lint_format PROPERTIES LABELS "unit;lint" TIMEOUT 120
                      ENVIRONMENT "CLANG_FORMAT=${AHRS_CLANG_FORMAT}")
+
+# Every command example in the README, docs/*.md and the --help footers: our programs' command
+# lines parsed and checked with AHRS_CHECK_ARGS (nothing runs), scripts, presets and targets that
+# exist (tests/lint/check_doc_commands.py). About 2 s.
+add_test(NAME docs_command_examples
+         COMMAND ${AHRS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_doc_commands.py
+                 --root ${PROJECT_SOURCE_DIR} --ahrs $<TARGET_FILE:ahrs>
+                 --board-sim $<TARGET_FILE:ahrs-board-sim>)
+set_tests_properties(docs_command_examples PROPERTIES LABELS "unit;lint" TIMEOUT 120)

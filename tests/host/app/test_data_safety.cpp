@@ -164,6 +164,26 @@ TEST(DataSafety, ABadInputLeavesAnExistingOutputAsItWasAndNoOtherFile) {
   EXPECT_EQ(listing(d), before);
 }
 
+// The plot's PNG is written beside --out and renamed into place: a hard link to the old file
+// keeps the old bytes (a write in place would change them), and no temporary file is left.
+TEST(DataSafety, PlotRenamesItsPngIntoPlace) {
+  const std::string d = case_dir("plot-rename");
+  spit(d + "/in.csv", imu_csv(400));
+  spit(d + "/p.png", "precious");
+  ASSERT_EQ(::link((d + "/p.png").c_str(), (d + "/old.png").c_str()), 0);
+  const Result r =
+      run(q(kAhrs) + " plot --imu-csv " + q(d + "/in.csv") + " --out " + q(d + "/p.png"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(slurp(d + "/p.png").substr(1, 3), "PNG");
+  EXPECT_EQ(slurp(d + "/old.png"), "precious");
+  std::size_t files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(d)) {
+    (void)e;
+    ++files;
+  }
+  EXPECT_EQ(files, 3u);  // in.csv, p.png, old.png
+}
+
 TEST(DataSafety, AFullDiskIsExitCode3AndLeavesTheOldFileAndNoPartialOne) {
   const std::string d = case_dir("full");
   const std::string log = capture(d), cal = calibration();
@@ -192,13 +212,18 @@ TEST(DataSafety, AFullDiskIsExitCode3AndLeavesTheOldFileAndNoPartialOne) {
 
 /// Runs `ahrs ARGS` against the simulated board on a pty for about 3 s; returns its exit code
 /// and stderr.
-Result live(const std::string& prefix, const std::string& args) {
+/// `ahrs ARGS --serial PTY` against the simulated board: for 3 s, or for a `board` command (no
+/// --duration) against a board with its calibration record in flash.
+Result live(const std::string& prefix, const std::string& args, bool board_command = false) {
   const std::string sim_err = dir() + "/live-sim.err";
-  const pid_t sim = spawn(
-      {kSim, "--scenario", "cart", "--rate", "100", "--duration", "4", "--out", "pty"}, sim_err);
+  std::vector<std::string> sim_args = {kSim,         "--scenario", "cart",  "--rate", "100",
+                                       "--duration", "4",          "--out", "pty"};
+  if (board_command) sim_args.emplace_back("--cal-in-flash");
+  const pid_t sim = spawn(sim_args, sim_err);
   const std::string pty = wait_for_pty(sim_err);
   EXPECT_FALSE(pty.empty()) << slurp(sim_err);
-  Result r = run(prefix + q(kAhrs) + " " + args + " --serial " + q(pty) + " --duration 3");
+  Result r = run(prefix + q(kAhrs) + " " + args + " --serial " + q(pty) +
+                 (board_command ? "" : " --duration 3"));
   (void)wait_exit(sim);
   return r;
 }
@@ -256,6 +281,7 @@ TEST(DataSafety, EveryRowOfTheExitCodeTableHappens) {
   struct Case {
     std::string prefix, args;  // prefix: shell text before the program
     bool live = false;         // against the simulated board on a pty
+    bool board = false;        // live, a `board` command: the board has a record, no --duration
   };
   // One case per row: "command exit".
   const std::map<std::string, std::vector<Case>> cases = {
@@ -284,10 +310,19 @@ TEST(DataSafety, EveryRowOfTheExitCodeTableHappens) {
       {"eval 3", {{"", "eval --broad " + q(broad) + " --filter gyro --csv /dev/full"}}},
       {"plot 1", {{"", "plot --imu-csv " + q(d + "/bad.csv") + " --out " + q(d + "/p.png")}}},
       {"plot 2", {{"", plot + " --frame up"}}},
-      {"plot 3", {{"", plot + " --keep-csv /dev/full/x"}}},
+      {"plot 3",
+       {{"", plot + " --keep-csv /dev/full/x"},
+        {"", "plot --imu-csv " + q(d + "/in.csv") + " --out " + q(d + "/no/such/dir/p.png")}}},
       {"calibrate 1", {{"", "calibrate show --cal /nonexistent/cal.toml"}}},
       {"calibrate 2", {{"", "calibrate gyro --out " + q(d + "/c.toml")}}},
       {"calibrate 3", {{"", "calibrate record --cal " + q(cal) + " --out /dev/full"}}},
+      {"board 1", {{"", "board info --serial /dev/nonexistent-ahrs"}}},
+      {"board 2",
+       {{"", "board info"},
+        {"", "board set --serial /dev/nonexistent-ahrs"},
+        {"", "board write-calibration --serial /dev/nonexistent-ahrs --calibration " +
+                 q(d + "/v2.toml")}}},
+      {"board 3", {{"", "board read-calibration --out /dev/full", true, true}}},
   };
   const auto rows = exit_code_table();
   ASSERT_GT(rows.size(), 20u);
@@ -296,7 +331,8 @@ TEST(DataSafety, EveryRowOfTheExitCodeTableHappens) {
     ASSERT_NE(it, cases.end()) << "no case for the row '" << row << "' of docs/host.md";
     const std::string code = row.substr(row.rfind(' ') + 1);
     for (const Case& c : it->second) {
-      const Result r = c.live ? live(c.prefix, c.args) : run(c.prefix + q(kAhrs) + " " + c.args);
+      const Result r =
+          c.live ? live(c.prefix, c.args, c.board) : run(c.prefix + q(kAhrs) + " " + c.args);
       if (code.find('-') != std::string::npos) {
         EXPECT_GE(r.code, 105) << c.args << "\n" << r.err;
         EXPECT_LE(r.code, 109) << c.args << "\n" << r.err;

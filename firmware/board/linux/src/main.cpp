@@ -9,6 +9,7 @@
 
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 
@@ -94,6 +95,10 @@ int main(int argc, char** argv) {
                  "with --out pty: a stable symlink to the pty (removed at exit), for hosts that "
                  "should follow a restarted board");
   CLI11_PARSE(cli, argc, argv);
+  if (std::getenv("AHRS_CHECK_ARGS") != nullptr) {  // parse and check only (the docs test)
+    std::fprintf(stderr, "ahrs-board-sim: arguments checked (AHRS_CHECK_ARGS), nothing run\n");
+    return 0;
+  }
 
   ahrs::sim::parse_scenario_kind(scenario.c_str(), opt.scenario.kind);
   ahrs::sim::apply_scenario_defaults(opt.scenario.kind, opt.sensors);
