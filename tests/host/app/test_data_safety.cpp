@@ -313,8 +313,14 @@ TEST(DataSafety, EveryRowOfTheExitCodeTableHappens) {
       {"plot 3",
        {{"", plot + " --keep-csv /dev/full/x"},
         {"", "plot --imu-csv " + q(d + "/in.csv") + " --out " + q(d + "/no/such/dir/p.png")}}},
-      {"calibrate 1", {{"", "calibrate show --cal /nonexistent/cal.toml"}}},
-      {"calibrate 2", {{"", "calibrate gyro --out " + q(d + "/c.toml")}}},
+      {"calibrate 1",
+       {{"", "calibrate show --cal /nonexistent/cal.toml"},
+        {"", "calibrate gyro --serial /dev/nonexistent-ahrs --script /dev/null --base " + q(cal) +
+                 " --out " + q(d + "/c.toml")}}},
+      {"calibrate 2",
+       {{"", "calibrate gyro --out " + q(d + "/c.toml")},
+        {"", "calibrate accel --serial /dev/nonexistent-ahrs --base " + q(cal) + " --out " +
+                 q(d + "/c.toml") + " < /dev/null"}}},
       {"calibrate 3", {{"", "calibrate record --cal " + q(cal) + " --out /dev/full"}}},
       {"board 1", {{"", "board info --serial /dev/nonexistent-ahrs"}}},
       {"board 2",
