@@ -35,6 +35,8 @@ set(CPACK_DEBIAN_AHRS_PACKAGE_NAME ahrs)
 set(CPACK_DEBIAN_AHRS_PACKAGE_ARCHITECTURE ${AHRS_DEB_ARCH})
 set(CPACK_DEBIAN_AHRS_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_AHRS_PACKAGE_SUGGESTS "python3, python3-matplotlib, python3-numpy")
+# --http serves Debian's three.js from its installed path (found at run time).
+set(CPACK_DEBIAN_AHRS_PACKAGE_RECOMMENDS "libjs-three")
 # One package per tree: the summary (first line of Description) is the package's own.
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "strapdown attitude and heading reference system, host program")
 set(CPACK_COMPONENT_AHRS_DESCRIPTION

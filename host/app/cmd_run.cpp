@@ -11,6 +11,7 @@
 #include "ahrs/io/board_client.hpp"
 #include "ahrs/io/source.hpp"
 #include "commands.hpp"
+#include "live_page.hpp"
 #include "run_options.hpp"
 
 namespace ahrs::app {
@@ -121,8 +122,11 @@ void add_run_command(CLI::App& app) {
     auto session = open_session(fail, cfg, fl, o);
     for (const HeldBytes& h : held) session->inject_bytes(h.t_us, h.bytes);
     std::fprintf(stderr, "ahrs run: reading %s\n", session->source().describe().c_str());
+    auto page = open_live_page(fail, o.http, cfg.calibration_source);
     auto line = std::make_shared<LiveLine>();
-    if (live_line) session->set_callback([line](const io::AttitudeRecord& r) { line->show(r); });
+    std::function<void(const io::AttitudeRecord&)> show;
+    if (live_line) show = [line](const io::AttitudeRecord& r) { line->show(r); };
+    if (auto cb = feed_live_page(page, *session, std::move(show))) session->set_callback(cb);
     run_session(fail, *session, false);
     if (live_line) std::printf("\n");
   });

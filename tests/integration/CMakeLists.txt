@@ -113,3 +113,14 @@ ahrs_add_script_test(e2e_can_independent_clients
 ahrs_add_script_test(e2e_can_faults
   COMMAND ${AHRS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_can_faults.py ${_e2e_bins}
   LABELS can TIMEOUT 240)
+
+# --- The live page (--http) in a real browser ---------------------------------------------------
+# Debian's chromium, headless, over the DevTools protocol on a pipe, against `ahrs replay
+# --realtime --http` of a committed 25 s log; the screenshot and the page's DOM are kept in
+# live-page-artefacts/ of the build tree (label browser).
+ahrs_add_script_test(live_page_in_chromium
+  COMMAND ${AHRS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/web/test_live_page.py
+          --ahrs $<TARGET_FILE:ahrs> --log ${PROJECT_SOURCE_DIR}/tests/data/web/cart_25s.raw.gz
+          --calibration ${PROJECT_SOURCE_DIR}/tests/data/cross/board.toml
+          --artefacts ${CMAKE_BINARY_DIR}/live-page-artefacts
+  LABELS "integration;browser" TIMEOUT 120)

@@ -217,6 +217,13 @@ std::vector<RunOption> make_table() {
                .commands = kEstimating,
                .help = "UDP datagram format",
                .binding = format_choice(&SessionConfig::udp_format)});
+  t.push_back(
+      {.section = "output",
+       .name = "http",
+       .flag = "--http",
+       .commands = kEstimating,
+       .help = "live attitude page on [ADDR:]PORT (ADDR 127.0.0.1 unless given; \"\": none)",
+       .binding = OptionRef<std::string>([](RunOptions & o) -> auto& { return o.http; })});
   t.push_back({.section = "output",
                .name = "status_interval_s",
                .flag = "--status-interval",

@@ -33,6 +33,7 @@ struct RunOptions {
   std::string serial;            ///< serial device (exclusive with can)
   std::string can;               ///< SocketCAN interface (exclusive with serial)
   std::string calibration_file;  ///< calibration TOML ("" = none given)
+  std::string http;              ///< the live page's "[ADDR:]PORT" ("" = none; host/web)
   /// The rest: input options, pipeline (rate, start-up null, filter), outputs, recording. The
   /// input kind and device come from serial / can (or the replayed file).
   SessionConfig session;
