@@ -65,8 +65,8 @@ void add_replay_command(CLI::App& app) {
     if (!o.http.empty() && !state->realtime) {
       fail(2, "--http needs --realtime (a replay as fast as possible would be over at once)");
     }
-    auto session = open_session(fail, cfg, fl, o);
     auto page = open_live_page(fail, o.http, cfg.calibration_source);
+    auto session = open_session(fail, cfg, fl, o);
     if (auto cb = feed_live_page(page, *session, nullptr)) session->set_callback(cb);
     const bool progress = !state->no_progress && ::isatty(STDERR_FILENO) == 1;
     run_session(fail, *session, progress);  // no frames at all: an error, the output dropped

@@ -119,10 +119,10 @@ void add_run_command(CLI::App& app) {
     if (board_calibration) calibration_from_board(fail, o, cfg, held);
     cfg.duration_s = fl.duration_s;
     cfg.line_buffered = true;
+    auto page = open_live_page(fail, o.http, cfg.calibration_source);  // before the device
     auto session = open_session(fail, cfg, fl, o);
     for (const HeldBytes& h : held) session->inject_bytes(h.t_us, h.bytes);
     std::fprintf(stderr, "ahrs run: reading %s\n", session->source().describe().c_str());
-    auto page = open_live_page(fail, o.http, cfg.calibration_source);
     auto line = std::make_shared<LiveLine>();
     std::function<void(const io::AttitudeRecord&)> show;
     if (live_line) show = [line](const io::AttitudeRecord& r) { line->show(r); };

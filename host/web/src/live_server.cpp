@@ -179,7 +179,15 @@ class LiveServer::Impl {
                              " (address in use, or not an address of this machine)"};
     }
     port_ = static_cast<std::uint16_t>(port);
-    listener_ = std::thread([this] { server_.listen_after_bind(); });
+    listener_ = std::thread([this] {
+      server_.listen_after_bind();
+      listen_ended_ = true;
+    });
+    // stop() is a no-op until the accept loop runs: wait for it, so that a destructor right
+    // after start() (an error opening the input) cannot leave the loop running.
+    while (!server_.is_running() && !listen_ended_) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
     return {};
   }
 
@@ -326,6 +334,7 @@ class LiveServer::Impl {
   std::atomic<std::uint64_t> refused_{0};
   GuardedServer server_;
   std::thread listener_;
+  std::atomic<bool> listen_ended_{false};
   std::uint16_t port_ = 0;
   std::string page_html_, page_js_;
 
