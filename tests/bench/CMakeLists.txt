@@ -2,3 +2,4 @@
 add_subdirectory(protocol)
 add_subdirectory(estimator)
 add_subdirectory(replay)
+add_subdirectory(web)

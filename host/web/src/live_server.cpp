@@ -222,8 +222,13 @@ class LiveServer::Impl {
     next_event_t_s_ = (restart ? r.t_s : next_event_t_s_) + period_s;
     last_event_t_s_ = r.t_s;
     ++published_;
-    std::string e = event_json(r, context ? context() : LiveContext{}, cfg_.calibration_source,
-                               rate_hz_, lost_total_, dropped());
+    // The session's status line changes slowly: asked for at most 5 times a second.
+    if (context && now - context_time_ >= std::chrono::milliseconds(200)) {
+      context_ = context();
+      context_time_ = now;
+    }
+    std::string e =
+        event_json(r, context_, cfg_.calibration_source, rate_hz_, lost_total_, dropped());
     const std::lock_guard<std::mutex> lock(clients_mutex_);
     for (auto& c : clients_) c->push(e);
     last_event_ = std::move(e);
@@ -352,6 +357,8 @@ class LiveServer::Impl {
   std::uint64_t records_in_window_ = 0;
   std::chrono::steady_clock::time_point window_start_ = std::chrono::steady_clock::now();
   double rate_hz_ = 0.0;
+  LiveContext context_;
+  std::chrono::steady_clock::time_point context_time_{};
 };
 
 host::Expected<std::unique_ptr<LiveServer>> LiveServer::start(LiveConfig config) {

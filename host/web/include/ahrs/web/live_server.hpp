@@ -117,7 +117,8 @@ class LiveServer {
   LiveServer& operator=(const LiveServer&) = delete;
 
   /// For every record, on the estimator's thread. `context` is called only for the records that
-  /// become an event (at the display rate). Never waits for a client.
+  /// become an event (at the display rate), and at most 5 times per second of wall time. Never
+  /// waits for a client.
   void publish(const io::AttitudeRecord& r, const std::function<LiveContext()>& context);
 
   [[nodiscard]] std::uint16_t port() const;
