@@ -90,6 +90,12 @@ ahrs_add_script_test(e2e_sim_fast_rotation
   COMMAND ${AHRS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_failure_classes.py ${_e2e_bins}
           --scenario fast-rotation
   LABELS integration TIMEOUT 300)
+# A level turn for 20 min at 100 Hz (the soak's scenario: gyro bias random walk, no rest):
+# heading RMSE <= 1.5 deg, largest error <= 3 deg; with BROAD's bias walk it must fail
+# (the 1 h soak's CAN leg found the drift). About 15 s.
+ahrs_add_script_test(e2e_sim_long_turn
+  COMMAND ${AHRS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_long_turn.py ${_e2e_bins}
+  LABELS integration TIMEOUT 300)
 # Board -> pty -> corrupting relay (seeded, logged faults in 5 % of frames) -> pty -> ahrs run:
 # no faulted frame accepted, every fault counted, attitude as e2e_serial_checked.
 ahrs_add_script_test(e2e_serial_corrupted

@@ -6,6 +6,13 @@
 #include "ahrs/io/record_builder.hpp"
 
 namespace ahrs::io {
+
+est::FilterConfig board_filter_config() {
+  est::FilterConfig c;
+  c.gyro_bias_rw_radps2_rthz = kBoardGyroBiasWalkRadpsRts;
+  return c;
+}
+
 namespace {
 
 StartupNullConfig null_config(const PipelineConfig& c) {

@@ -37,12 +37,25 @@
 
 namespace ahrs::io {
 
+/// The rate random walk of the board's gyros (the drift of their bias), rad/s/sqrt(s) (0.003
+/// deg/s/sqrt(s)), as the board's sensor model gives it (the simulated board's
+/// gyro_bias_walk_dps_per_sqrt_s; a test keeps the two equal). A real board's own figure comes
+/// from a long still recording (Allan deviation) or its gyros' datasheet, set as [filter.params]
+/// gyro_bias_rw_radps2_rthz.
+inline constexpr double kBoardGyroBiasWalkRadpsRts = 5.24e-5;
+
+/// The filter's parameters for data from the board: est::FilterConfig's defaults (chosen on
+/// BROAD's IMU, docs/estimator.md) with the bias random walk of the board's gyros. With BROAD's
+/// figure (5e-6 rad/s^2/sqrt(Hz), ten times less) the bias follows the board's drift too slowly
+/// in motion: a level turn at 100 Hz reached 6 deg of heading error (docs/estimator.md).
+est::FilterConfig board_filter_config();
+
 struct PipelineConfig {
   /// Fixed-point calibration (+ optional host corrections); without a gyro null, the null is
   /// measured at start-up.
   cal::HostCalibration calibration{};
   std::string filter = "mekf";  ///< est::AnyFilter::names()
-  est::FilterConfig filter_config{};
+  est::FilterConfig filter_config = board_filter_config();
   NavFrame frame = NavFrame::kNed;
   double rate_hz = 100.0;        ///< board sample rate until the board reports its own
   bool adopt_board_rate = true;  ///< use the rate from the board's status message
