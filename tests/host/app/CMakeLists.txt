@@ -16,3 +16,11 @@ ahrs_add_gtest(host_app_truthful_exits_test SOURCES test_truthful_exits.cpp LIBS
 target_compile_definitions(host_app_truthful_exits_test PRIVATE AHRS_BIN="$<TARGET_FILE:ahrs>"
                                                                 BOARD_SIM="$<TARGET_FILE:ahrs-board-sim>")
 add_dependencies(host_app_truthful_exits_test ahrs ahrs-board-sim)
+
+# The guided calibration's CAN path (`calibrate gyro --can vcan0 --write-board`) on a real vcan0:
+# label can, run inside user-mode Linux by can_tests_on_vcan. About 10 s.
+ahrs_add_gtest(host_app_guided_cal_can_test SOURCES test_guided_cal_can.cpp
+               LIBS ahrs_cal ahrs_sim ahrs_board_sim ahrs_common LABELS can TIMEOUT 120)
+target_compile_definitions(host_app_guided_cal_can_test PRIVATE AHRS_BIN="$<TARGET_FILE:ahrs>"
+                                                                BOARD_SIM="$<TARGET_FILE:ahrs-board-sim>")
+add_dependencies(host_app_guided_cal_can_test ahrs ahrs-board-sim)
