@@ -181,8 +181,15 @@ fw::AppConfig Board::app_config() const {
 #ifdef AHRS_FW_BUILD_ID
   config.build_id = AHRS_FW_BUILD_ID;
 #endif
-  // config.uid stays 0 for now: reading the UID at 0x1FFF7A10 needs a check first that QEMU 7.2's
-  // netduinoplus2, which runs this very image in the tests, maps that address (not done yet).
+  // The 96-bit unique device ID, three words from 0x1FFF7A10 (RM0090 39.1), set at manufacture.
+  // Probed: QEMU's netduinoplus2 maps nothing there (a bus fault), and INFO then reports zeros.
+  constexpr std::uintptr_t kUidBase = 0x1FFF'7A10U;
+  for (std::size_t i = 0; i < config.uid.size(); ++i) {
+    if (!probe_read(kUidBase + 4U * i, config.uid[i])) {
+      config.uid = {};
+      break;
+    }
+  }
   return config;
 }
 

@@ -34,6 +34,11 @@ struct PersistentCounters {
 };
 extern PersistentCounters g_persistent;
 
+/// Reads a word at an address that may not exist on this part or emulator: BusFault is enabled for
+/// the read, and its handler skips a load that faults precisely and flags it. Returns false (and
+/// value 0) when the read faulted. Thread mode, at start-up.
+bool probe_read(std::uintptr_t address, std::uint32_t& value);
+
 /// Requests a system reset (SCB AIRCR.SYSRESETREQ) and waits for it.
 [[noreturn]] void system_reset();
 

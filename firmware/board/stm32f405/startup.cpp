@@ -177,6 +177,58 @@ extern "C" [[gnu::naked]] void HardFault_Handler() {
       ".ltorg\n\t");
 }
 
+// The probe of probe_read(): 0 idle, 1 a read in progress, 2 that read faulted (C linkage: the
+// BusFault handler's assembly reads it).
+extern "C" {
+// NOLINTNEXTLINE(cppcoreguidelines-avoid-non-const-global-variables)
+[[gnu::used]] volatile std::uint32_t ahrs_bus_probe = 0;
+}
+
+// A precise bus fault during probe_read(): the stacked PC moves past the faulting load (a 16- or
+// 32-bit Thumb instruction: ARMv7-M ARM A5.1) and the fault's status bits are cleared.
+extern "C" [[gnu::used]] void ahrs_bus_probe_skip(std::uint32_t* frame) {
+  const std::uint32_t pc = frame[6];
+  const auto first = *reinterpret_cast<const volatile std::uint16_t*>(pc);  // NOLINT
+  const bool wide = (first & 0xE000u) == 0xE000u && (first & 0x1800u) != 0;
+  frame[6] = pc + (wide ? 4u : 2u);
+  hw::scb::kCfsr.write(hw::scb::kCfsrPreciseErr | hw::scb::kCfsrBfarValid);  // write 1 to clear
+}
+
+// BusFault (enabled only inside probe_read()): a probe's fault is skipped; any other goes to the
+// hard-fault path (recorded, reset).
+extern "C" [[gnu::naked]] void BusFault_Handler() {
+  asm volatile(
+      "ldr r0, =ahrs_bus_probe\n\t"
+      "ldr r1, [r0]\n\t"
+      "cmp r1, #1\n\t"
+      "bne.w HardFault_Handler\n\t"
+      "movs r1, #2\n\t"
+      "str r1, [r0]\n\t"
+      "tst lr, #4\n\t"
+      "ite eq\n\t"
+      "mrseq r0, msp\n\t"
+      "mrsne r0, psp\n\t"
+      "b ahrs_bus_probe_skip\n\t"
+      ".ltorg\n\t");
+}
+
+bool ahrs::board::probe_read(std::uintptr_t address, std::uint32_t& value) {
+  const std::uint32_t shcsr = hw::scb::kShcsr.read();
+  hw::scb::kShcsr.write(shcsr | hw::scb::kShcsrBusFaultEna);
+  hw::dsb();
+  hw::isb();
+  ahrs_bus_probe = 1;
+  value = *reinterpret_cast<const volatile std::uint32_t*>(
+      address);  // NOLINT(performance-no-int-to-ptr)
+  const bool ok = ahrs_bus_probe == 1;
+  ahrs_bus_probe = 0;
+  hw::scb::kShcsr.write(shcsr);
+  hw::dsb();
+  hw::isb();
+  if (!ok) value = 0;
+  return ok;
+}
+
 extern "C" void NMI_Handler() {
   // The clock security system is the only NMI source this board enables.
   if (!hw::handle_clock_security_nmi()) ahrs_default_handler();
@@ -218,7 +270,7 @@ constexpr VectorTable make_vector_table() {
   t.system[1] = NMI_Handler;
   t.system[2] = HardFault_Handler;
   t.system[3] = HardFault_Handler;  // MemManage: same frame capture
-  t.system[4] = HardFault_Handler;  // BusFault
+  t.system[4] = BusFault_Handler;   // a probe_read() fault skipped, any other as a hard fault
   t.system[5] = HardFault_Handler;  // UsageFault
   // 6..9 reserved
   t.system[10] = SVC_Handler;

@@ -71,7 +71,10 @@ def main():
     for r in replies:
         if not checksum_ok(r):
             fail(f"reply with a bad checksum: {r}", text)
-    want = [r"\$GPRSP,1,INFO,OK,0\.3,(?!00000000)[0-9A-F]{8},[0-9A-F]{24},[0-3]\*",
+    # The UID: QEMU's netduinoplus2 maps nothing at 0x1FFF7A10, so the board's probe of it takes a
+    # bus fault, skips the load and reports zeros (a plain read locks QEMU up; garbage would mean
+    # the skipped load's register was reported).
+    want = [r"\$GPRSP,1,INFO,OK,0\.3,(?!00000000)[0-9A-F]{8},0{24},[0-3]\*",
             r"\$GPRSP,2,STATUS,OK,100,CHECKED,ON,ON,[0-3],1,0,0,0,0,0\*",
             r"\$GPRSP,3,RATE,OK,200\*",
             r"\$GPRSP,3,STATUS,ERR,replay\*",

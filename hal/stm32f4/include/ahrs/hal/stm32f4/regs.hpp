@@ -415,8 +415,10 @@ inline constexpr Reg<> kAircr{0xE000'ED0C};
 inline constexpr std::uint32_t kAircrVectKey = 0x05FAu << 16, kAircrSysResetReq = 1u << 2;
 inline constexpr Reg<> kShpr3{0xE000'ED20};  ///< PendSV [23:16], SysTick [31:24] priority
 inline constexpr Reg<> kShcsr{0xE000'ED24};  ///< system handler control and state
+inline constexpr std::uint32_t kShcsrBusFaultEna = 1u << 17;
 inline constexpr Reg<> kCfsr{0xE000'ED28};
 inline constexpr std::uint32_t kCfsrMmarValid = 1u << 7, kCfsrBfarValid = 1u << 15;
+inline constexpr std::uint32_t kCfsrPreciseErr = 1u << 9;  ///< BFSR.PRECISERR
 inline constexpr Reg<> kHfsr{0xE000'ED2C};
 inline constexpr Reg<> kMmfar{0xE000'ED34};  ///< MemManage fault address (CFSR.MMARVALID)
 inline constexpr Reg<> kBfar{0xE000'ED38};   ///< BusFault address (CFSR.BFARVALID)
