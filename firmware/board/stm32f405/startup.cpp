@@ -187,6 +187,9 @@ extern "C" {
 // A precise bus fault during probe_read(): the stacked PC moves past the faulting load (a 16- or
 // 32-bit Thumb instruction: ARMv7-M ARM A5.1) and the fault's status bits are cleared.
 extern "C" [[gnu::used]] void ahrs_bus_probe_skip(std::uint32_t* frame) {
+  // Only the probe's own load can be skipped: an imprecise fault (a buffered write from before)
+  // has no instruction to step over, and is a fault like any other.
+  if ((hw::scb::kCfsr.read() & hw::scb::kCfsrPreciseErr) == 0) ahrs_fault_entry(frame, 0);
   const std::uint32_t pc = frame[6];
   const auto first = *reinterpret_cast<const volatile std::uint16_t*>(pc);  // NOLINT
   const bool wide = (first & 0xE000u) == 0xE000u && (first & 0x1800u) != 0;
