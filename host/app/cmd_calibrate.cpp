@@ -12,10 +12,12 @@
 // accel, mag and gyro also run live, guided, on the board's link (cmd_calibrate_live.cpp):
 //   ahrs calibrate accel|mag|gyro (--serial DEV | --can IFACE) --out cal.toml [--write-board]
 //                                 [--script FILE] [--timeout S]
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -107,6 +109,21 @@ void print_split(const char* name, const cal::PaperSplit& s, bool with_correctio
   }
 }
 
+/// The fit's paper part into the file's max/min and, unless paper_only, its remainder as the
+/// host correction; then printed.
+void store_split(const char* name, const cal::PaperSplit& split, bool paper_only,
+                 std::array<std::uint16_t, 3>& max, std::array<std::uint16_t, 3>& min,
+                 std::optional<cal::AffineCorrection>& correction) {
+  max = split.max;
+  min = split.min;
+  if (paper_only) {
+    correction.reset();
+  } else {
+    correction = split.correction;
+  }
+  print_split(name, split, !paper_only);
+}
+
 }  // namespace
 
 void apply_accel(const std::vector<cal::AccelPosition>& positions, bool misalignment,
@@ -118,14 +135,7 @@ void apply_accel(const std::vector<cal::AccelPosition>& positions, bool misalign
               fit->points);
   auto split = cal::to_paper_and_correction(*fit, f.g_mps2, ahrs::Sensor::kAccel, f.mounting);
   if (!split) fail(1, split.error());
-  f.accel_max = split->max;
-  f.accel_min = split->min;
-  if (paper_only) {
-    f.accel_correction.reset();
-  } else {
-    f.accel_correction = split->correction;
-  }
-  print_split("accel", *split, !paper_only);
+  store_split("accel", *split, paper_only, f.accel_max, f.accel_min, f.accel_correction);
 }
 
 void apply_mag(const std::vector<cal::Vector3>& codes, bool paper_only, std::size_t min_points,
@@ -148,14 +158,7 @@ void apply_mag(const std::vector<cal::Vector3>& codes, bool paper_only, std::siz
   auto split =
       cal::to_paper_and_correction(*fit, f.mag_field_gauss, ahrs::Sensor::kMag, f.mounting);
   if (!split) fail(1, split.error());
-  f.mag_max = split->max;
-  f.mag_min = split->min;
-  if (paper_only) {
-    f.mag_correction.reset();
-  } else {
-    f.mag_correction = split->correction;
-  }
-  print_split("mag", *split, !paper_only);
+  store_split("mag", *split, paper_only, f.mag_max, f.mag_min, f.mag_correction);
 }
 
 void apply_gyro_null(const ahrs::GyroNullEstimator& est, std::size_t used, std::uint32_t wanted,
