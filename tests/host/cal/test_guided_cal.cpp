@@ -205,14 +205,14 @@ double max_yaw_error_deg(const std::string& csv, const std::string& truth_csv) {
 TEST_F(GuidedCal, AccelAndMagRecoverTheKnownErrorsAndTheHeading) {
   write("accel.toml", std::string("scenario = \"positions\"\n") + kErrors +
                           "[positions]\nsteps = \"z-down x-down x-up y-down y-up z-down z-up\"\n"
-                          "hold_s = 3.5\nmove_s = 1.0\nlead_in_s = 1.0\nlead_out_s = 30\n");
+                          "hold_s = 2.8\nmove_s = 1.0\nlead_in_s = 1.0\nlead_out_s = 30\n");
   write("mag.toml", std::string("scenario = \"positions\"\n") + kErrors +
-                        "[positions]\nsteps = \"sweep level\"\nsweep_s = 40\nlead_in_s = 1.0\n"
+                        "[positions]\nsteps = \"sweep level\"\nsweep_s = 20\nlead_in_s = 1.0\n"
                         "lead_out_s = 30\n");
   write("accel.script",
-        "# the positions in the board's order\nx-down 2\nx-up 2\ny-down 2\n"
-        "y-up 2\nz-down 2\nz-up 2\n");
-  write("mag.script", "sweep 38\n");
+        "# the positions in the board's order\nx-down 1.5\nx-up 1.5\ny-down 1.5\n"
+        "y-up 1.5\nz-down 1.5\nz-up 1.5\n");
+  write("mag.script", "sweep 18\n");
   write("errors.toml", kErrors);
   ASSERT_EQ(run(sim("--scenario-file " + path("errors.toml") + " --write-calibration " +
                     path("truth.toml") + " --duration 0.01 --fast"))
