@@ -173,8 +173,10 @@ def broad(a):
                            rotation=30, ha="right", fontsize=8)
         ax.set_ylabel("total RMSE / deg")
         ax.grid(True, axis="y", alpha=0.3)
-        ax.legend(fontsize="small")
-        ax.set_title("BROAD, per trial: total RMSE (BROAD's metric)")
+        # Above the axes: inside, the legend covered the first trial's bars.
+        ax.legend(fontsize="small", loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=5,
+                  frameon=False)
+        ax.set_title("BROAD, per trial: total RMSE (BROAD's metric)", pad=24)
         fig.text(0.01, 0.005, BROAD_CREDIT + "; regenerate: /usr/bin/python3 scripts/figures.py "
                  "broad", fontsize=7)
         fig.tight_layout(rect=(0, 0.03, 1, 1))

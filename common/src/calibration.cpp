@@ -42,6 +42,8 @@ static_assert(sparse_digest(*compute_gyro_channel(670'000)) == 0x8E03CEC8u);
 static_assert(compute_range_channel(300, 300, 9'810'000).status().code() ==
               StatusCode::kInvalidArgument);
 static_assert(!Mounting{{{{1, 0, 0}, {1, 0, 0}, {0, 0, 1}}}}.validate().ok());
+static_assert(!Mounting{{{{1, 0, 0}, {0, 1, 0}, {0, 0, -1}}}}.validate().ok());  // reflection
+static_assert(Mounting{{{{0, 1, 0}, {1, 0, 0}, {0, 0, -1}}}}.validate().ok());
 
 }  // namespace
 double ChannelParams::scale_per_code() const {

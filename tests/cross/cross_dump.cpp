@@ -126,7 +126,7 @@ std::vector<std::pair<const char*, ahrs::CalibrationInput>> inputs() {
   v.emplace_back("empty accel range", in);
   in = nominal_input();
   in.gyro_null_q15.reset();
-  in.mounting.matrix = {{{0, -1, 0}, {1, 0, 0}, {0, 0, -1}}};
+  in.mounting.matrix = {{{0, -1, 0}, {1, 0, 0}, {0, 0, 1}}};
   v.emplace_back("nominal gyro null, rotated mounting", in);
   return v;
 }

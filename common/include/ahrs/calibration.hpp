@@ -126,14 +126,17 @@ struct ChannelParams {
 };
 
 /// Board axes -> body FRD: body_i = sum_j matrix[i][j] * board_j. Entries -1/0/+1, exactly one
-/// non-zero per row and per column (a signed permutation; reflections allowed since a board
-/// may be wired with a flipped axis). The same matrix applies to all three sensors.
+/// non-zero per row and per column, determinant +1 (a rotation: 24 of the 48 signed
+/// permutations; a reflection would mirror the heading, since a board cannot be mounted
+/// mirrored). The same matrix applies to all three sensors.
 struct Mounting {
   std::array<std::array<std::int8_t, 3>, 3> matrix{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
 
   static constexpr Mounting identity() { return Mounting{}; }
-  /// ok, or kInvalidArgument when the matrix is not a signed permutation.
+  /// ok, or kInvalidArgument when the matrix is not a signed permutation or is a reflection.
   [[nodiscard]] constexpr Status validate() const;
+  /// The determinant: +1 for a rotation, -1 for a reflection (of a signed permutation).
+  [[nodiscard]] constexpr int determinant() const;
   friend constexpr bool operator==(const Mounting&, const Mounting&) = default;
 };
 
@@ -445,7 +448,16 @@ constexpr Status Mounting::validate() const {
   for (int c : column_count) {
     if (c != 1) return StatusCode::kInvalidArgument;
   }
+  if (determinant() != 1) return StatusCode::kInvalidArgument;
   return Status::Ok();
+}
+
+constexpr int Mounting::determinant() const {
+  // int8_t entries are numbers, not characters.
+  const auto e = [this](std::size_t i, std::size_t j) { return int{matrix[i][j]}; };
+  return e(0, 0) * (e(1, 1) * e(2, 2) - e(1, 2) * e(2, 1)) -
+         e(0, 1) * (e(1, 0) * e(2, 2) - e(1, 2) * e(2, 0)) +
+         e(0, 2) * (e(1, 0) * e(2, 1) - e(1, 1) * e(2, 0));
 }
 
 constexpr Result<ChannelParams> compute_range_channel(std::uint16_t max_code,

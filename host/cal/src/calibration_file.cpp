@@ -27,16 +27,30 @@ constexpr Range kNullRange{0, 65535, false, false, "codes"};
 constexpr Range kOffsetRange{-1e6, 1e6};
 constexpr Range kMountingRange{-1, 1};
 
-// The determinant of an integer 3x3 matrix (a signed permutation: +1 rotation, -1 reflection).
-int determinant(const std::array<std::array<int, 3>, 3>& m) {
-  return m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-         m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-         m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+/// The matrix as common's Mounting (entries already range-checked to -1..1).
+Mounting to_mounting(const std::array<std::array<int, 3>, 3>& m) {
+  Mounting out;
+  for (std::size_t i = 0; i < 3; ++i) {
+    for (std::size_t j = 0; j < 3; ++j) out.matrix[i][j] = static_cast<std::int8_t>(m[i][j]);
+  }
+  return out;
 }
 
-constexpr const char* kReflectionText =
-    "determinant -1: a reflection, not a rotation (a board cannot be mounted mirrored; a "
-    "swapped pair of axes needs one of them negated)";
+/// Why common's Mounting::validate() refuses the matrix, or nullptr when it accepts it. A signed
+/// permutation that is refused is a reflection (negating one row makes it a rotation).
+const char* mounting_problem(const Mounting& m) {
+  if (m.validate().ok()) return nullptr;
+  if (m.determinant() == -1) {
+    Mounting flipped = m;
+    for (auto& e : flipped.matrix[0]) e = static_cast<std::int8_t>(-e);
+    if (flipped.validate().ok()) {
+      return "determinant -1: a reflection, not a rotation (a board cannot be mounted mirrored; "
+             "a swapped pair of axes needs one of them negated)";
+    }
+  }
+  return "not a signed permutation (each row and each column needs exactly one non-zero entry, "
+         "-1 or 1)";
+}
 
 Expected<void> read_version(const TomlTable& root) {
   std::int64_t v = 0;
@@ -109,18 +123,7 @@ Expected<void> read_mounting(const TomlTable& root, CalibrationFile& f) {
   if (!*t) return {};
   const TomlTable& mt = **t;
   auto signed_permutation = [&]() -> Expected<void> {
-    Mounting m;
-    for (std::size_t i = 0; i < 3; ++i) {
-      for (std::size_t j = 0; j < 3; ++j) {
-        m.matrix[i][j] = static_cast<std::int8_t>(f.mounting[i][j]);
-      }
-    }
-    if (!m.validate().ok()) {
-      return mt.error("matrix",
-                      "not a signed permutation (each row and each column needs exactly one "
-                      "non-zero entry, -1 or 1)");
-    }
-    if (determinant(f.mounting) != 1) return mt.error("matrix", kReflectionText);
+    if (const char* why = mounting_problem(to_mounting(f.mounting))) return mt.error("matrix", why);
     return {};
   };
   return mt.only({"matrix"})
@@ -292,15 +295,8 @@ Expected<CalibrationInput> to_input(const CalibrationFile& f, std::string_view s
     }
     in.gyro_null_q15 = n;
   }
-  for (std::size_t i = 0; i < 3; ++i) {
-    for (std::size_t j = 0; j < 3; ++j) {
-      in.mounting.matrix[i][j] = static_cast<std::int8_t>(f.mounting[i][j]);
-    }
-  }
-  if (!in.mounting.validate().ok()) {
-    return error("mounting.matrix", "not a signed permutation");
-  }
-  if (determinant(f.mounting) != 1) return error("mounting.matrix", kReflectionText);
+  in.mounting = to_mounting(f.mounting);
+  if (const char* why = mounting_problem(in.mounting)) return error("mounting.matrix", why);
   return in;
 }
 

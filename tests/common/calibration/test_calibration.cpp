@@ -277,7 +277,8 @@ CalibrationInput typical_input() {
   return in;
 }
 
-std::vector<Mounting> all_mountings() {
+/// The 48 signed permutations of the three axes.
+std::vector<Mounting> all_signed_permutations() {
   std::vector<Mounting> out;
   int perm[3] = {0, 1, 2};
   do {
@@ -293,10 +294,25 @@ std::vector<Mounting> all_mountings() {
   return out;
 }
 
+/// The 24 of them that are rotations (determinant +1), the mountings a board can have.
+std::vector<Mounting> rotation_mountings() {
+  std::vector<Mounting> out;
+  for (const Mounting& m : all_signed_permutations()) {
+    if (m.determinant() == 1) out.push_back(m);
+  }
+  return out;
+}
+
 TEST(CalibrationMounting, ValidatesSignedPermutations) {
-  const auto all = all_mountings();
+  const auto all = all_signed_permutations();
   ASSERT_EQ(all.size(), 48u);
-  for (const auto& m : all) EXPECT_TRUE(m.validate().ok());
+  int rotations = 0;
+  for (const auto& m : all) {
+    // A reflection mirrors the heading: refused, as the host's calibration file refuses it.
+    EXPECT_EQ(m.validate().ok(), m.determinant() == 1);
+    if (m.determinant() == 1) ++rotations;
+  }
+  EXPECT_EQ(rotations, 24);
   Mounting bad;
   bad.matrix[0][0] = 2;
   EXPECT_EQ(bad.validate().code(), StatusCode::kInvalidArgument);
@@ -314,7 +330,7 @@ TEST(CalibrationMounting, ValidatesSignedPermutations) {
   EXPECT_EQ(compute_calibration(in).status().code(), StatusCode::kInvalidArgument);
 }
 
-// All 48 mountings x all 65536 codes on all nine channels: body = M * (paper sign * v), with
+// All 24 mountings x all 65536 codes on all nine channels: body = M * (paper sign * v), with
 // saturation flags following the value and exact negation at the bounds.
 TEST(CalibrationMounting, AllMountingsAllCodes) {
   CalibrationInput in = typical_input();
@@ -324,7 +340,7 @@ TEST(CalibrationMounting, AllMountingsAllCodes) {
   in.mag_max[0] = 65535;
   in.mag_min[0] = 65534;
   in.gyro_null_q15 = std::array<std::int32_t, 3>{kNominalNullQ15, kNominalNullQ15, 0};
-  for (const Mounting& m : all_mountings()) {
+  for (const Mounting& m : rotation_mountings()) {
     in.mounting = m;
     auto cal = compute_calibration(in);
     ASSERT_TRUE(cal.ok());

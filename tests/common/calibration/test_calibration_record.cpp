@@ -22,7 +22,7 @@ Calibration sample_calibration(bool gyro_null_valid, int variant = 0) {
   in.mag_min = {30000, 29800, 65534};
   in.gyro_sensitivity_nv_per_dps = {670'000, 12'500'000, 1};
   if (gyro_null_valid) in.gyro_null_q15 = std::array<std::int32_t, 3>{0, kNullMaxQ15, 12345678};
-  in.mounting.matrix = {{{0, 1, 0}, {-1, 0, 0}, {0, 0, -1}}};
+  in.mounting.matrix = {{{0, 1, 0}, {-1, 0, 0}, {0, 0, 1}}};
   auto cal = compute_calibration(in);
   EXPECT_TRUE(cal.ok());
   return *cal;

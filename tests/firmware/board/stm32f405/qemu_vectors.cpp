@@ -56,7 +56,7 @@ std::vector<Calibration> calibrations() {
 
   CalibrationInput moved = in;
   moved.gyro_null_q15.reset();  // nominal nulls, flagged
-  moved.mounting.matrix = {{{0, -1, 0}, {1, 0, 0}, {0, 0, -1}}};
+  moved.mounting.matrix = {{{0, -1, 0}, {1, 0, 0}, {0, 0, 1}}};
   moved.gravity_umps2 = 9'806'650;
   moved.field_ugauss = 480'000;
   out.push_back(*ahrs::compute_calibration(moved));
@@ -67,7 +67,7 @@ std::vector<Calibration> calibrations() {
   tight.mag_max = {65535, 33001, 1000};
   tight.mag_min = {0, 32999, 999};
   tight.gyro_sensitivity_nv_per_dps = {1, 670'000, 4'000'000'000u};
-  tight.mounting.matrix = {{{0, 0, 1}, {0, -1, 0}, {-1, 0, 0}}};
+  tight.mounting.matrix = {{{0, 0, 1}, {0, -1, 0}, {1, 0, 0}}};
   out.push_back(*ahrs::compute_calibration(tight));
 
   Calibration raw;  // direct parameters at the edges of their ranges
