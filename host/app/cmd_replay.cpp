@@ -57,9 +57,6 @@ void add_replay_command(CLI::App& app) {
     auto replay = io::make_session_config(o, io::InputKind::kLog, state->file, false);
     if (!replay) fail(2, replay.error());  // no or a bad calibration file
     io::SessionConfig cfg = std::move(*replay);
-    // No --rate: the rate is the board's, from the capture's status sentences; the start-up
-    // null waits for it (a 1 kHz capture judged at 100 Hz is never still).
-    cfg.pipeline.wait_for_board_rate = !fl.given("--rate");
     cfg.log.realtime = state->realtime;
     cfg.log.speed = state->speed;
     cfg.log.candump_interface = state->interface;

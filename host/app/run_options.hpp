@@ -156,6 +156,10 @@ inline std::unique_ptr<io::Session> open_session(const Failure& fail, io::Sessio
                                                  const RunFlags& f, const io::RunOptions& o) {
   cfg.files.push_back({"--config", f.config});
   cfg.files.push_back({"--calibration", o.calibration_file});
+  // No --rate: the rate is the board's, from its status messages, and the start-up null waits
+  // for it (a 1 kHz board judged at the 100 Hz default is never still). Live and replayed alike,
+  // so that a run's record replays to the same rows.
+  cfg.pipeline.wait_for_board_rate = !f.given("--rate");
   io::Session::OpenFailure what{};
   auto session = io::Session::open(cfg, &what);
   if (!session) {

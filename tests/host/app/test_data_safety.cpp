@@ -228,6 +228,35 @@ Result live(const std::string& prefix, const std::string& args, bool board_comma
   return r;
 }
 
+// `ahrs run` without --rate against a 1 kHz board: the start-up null waits for the board's
+// status (its rate), as the replay of the run's record does, so both measure the null from the
+// same samples and give the same rows. Before, the live run judged 1 kHz noise at the 100 Hz
+// default, refused every start-up and ran on the nominal null, while the replay measured one
+// (the one-hour soak's record then replayed to other rows).
+TEST(DataSafety, OneKilohertzRunReplaysToTheSameRows) {
+  const std::string d = case_dir("khz");
+  const std::string cal = calibration();
+  const std::string sim_err = d + "/sim.err";
+  const pid_t sim = spawn({kSim, "--scenario", "cart", "--rate", "1000", "--baud", "921600",
+                           "--duration", "6", "--out", "pty"},
+                          sim_err);
+  const std::string pty = wait_for_pty(sim_err);
+  ASSERT_FALSE(pty.empty()) << slurp(sim_err);
+  const Result r =
+      run(q(kAhrs) + " run --serial " + q(pty) + " --baud 921600 --calibration " + q(cal) +
+          " --duration 5 --record " + q(d + "/rec.log") + " --out " + q(d + "/live.csv"));
+  (void)wait_exit(sim);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("gyro null measured"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("not still"), std::string::npos) << r.err;
+  const Result p = run(q(kAhrs) + " replay " + q(d + "/rec.log") + " --calibration " + q(cal) +
+                       " --out " + q(d + "/replay.csv"));
+  EXPECT_EQ(p.code, 0) << p.err;
+  const std::string rows = slurp(d + "/live.csv");
+  EXPECT_GT(std::count(rows.begin(), rows.end(), '\n'), 1000) << r.err;  // after the null
+  EXPECT_TRUE(slurp(d + "/replay.csv") == rows) << "the replay of the record gives other rows";
+}
+
 TEST(DataSafety, LiveOutputsReportAWriteErrorAtOnceWithExitCode3) {
   const std::string d = case_dir("live");
   const std::string cal = calibration();

@@ -60,8 +60,8 @@ struct PipelineConfig {
   NavFrame frame = NavFrame::kNed;
   double rate_hz = 100.0;        ///< board sample rate until the board reports its own
   bool adopt_board_rate = true;  ///< use the rate from the board's status message
-  /// Hold the samples of the start-up null until the board's status gives its rate (a recorded
-  /// capture replayed without --rate): see Pipeline::holding_.
+  /// Hold the samples of the start-up null until the board's status gives its rate (`ahrs run`
+  /// and `ahrs replay` without --rate): see Pipeline::holding_.
   bool wait_for_board_rate = false;
   ahrs::CanLayout can_layout{};  ///< CAN IDs (base 0x100 by default)
   /// false: no start-up gyro null at all (`ahrs record` estimates nothing: no null messages,
