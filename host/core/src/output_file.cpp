@@ -8,10 +8,13 @@
 
 #include <atomic>
 #include <cerrno>
+#include <condition_variable>
 #include <cstring>
 #include <filesystem>
+#include <mutex>
 #include <optional>
 #include <system_error>
+#include <thread>
 #include <vector>
 
 namespace ahrs::host {
@@ -34,9 +37,90 @@ std::string temp_name_beside(const std::string& target) {
   return (p.parent_path() / name).string();
 }
 
+std::atomic<int (*)(int)> g_fsync{nullptr};
+std::atomic<double> g_interval_s{-1.0};
+
+/// fsync that is not an error for what cannot be synced (a device, a pipe: EINVAL; a read-only
+/// file system); -1 with errno set otherwise.
+int sync_fd(int (*fsync_fn)(int), int fd) {
+  if (fsync_fn(fd) == 0 || errno == EINVAL || errno == EROFS) return 0;
+  return -1;
+}
+
 }  // namespace
 
+namespace testing {
+void set_live_sync(int (*fsync_fn)(int), double interval_s) {
+  g_fsync = fsync_fn;
+  g_interval_s = interval_s;
+}
+}  // namespace testing
+
+/// One thread per kLive file: fsyncs the descriptor when asked, one fsync at a time; the first
+/// failure's errno is kept for the writer.
+struct OutputFile::SyncThread {
+  SyncThread(int fd, int (*fsync_fn)(int))
+      : fd_(fd), fsync_(fsync_fn), thread_([this] { run(); }) {}
+  ~SyncThread() { stop(); }
+  SyncThread(const SyncThread&) = delete;
+  SyncThread& operator=(const SyncThread&) = delete;
+
+  /// Asks for an fsync unless one is asked for or under way; never waits for the disk.
+  void request() {
+    const std::lock_guard<std::mutex> lock(m_);
+    if (wanted_ || busy_) return;
+    wanted_ = true;
+    cv_.notify_one();
+  }
+  /// errno of the first failed fsync, 0 while none failed.
+  [[nodiscard]] int error() const { return error_.load(); }
+  void stop() {
+    {
+      const std::lock_guard<std::mutex> lock(m_);
+      stop_ = true;
+      cv_.notify_one();
+    }
+    if (thread_.joinable()) thread_.join();
+  }
+
+ private:
+  void run() {
+    std::unique_lock<std::mutex> lock(m_);
+    for (;;) {
+      cv_.wait(lock, [this] { return wanted_ || stop_; });
+      if (stop_) return;
+      wanted_ = false;
+      busy_ = true;
+      lock.unlock();
+      const int rc = sync_fd(fsync_, fd_);
+      const int e = errno;
+      lock.lock();
+      busy_ = false;
+      if (rc != 0 && error_.load() == 0) error_ = e;
+    }
+  }
+
+  const int fd_;
+  int (*const fsync_)(int);
+  std::mutex m_;
+  std::condition_variable cv_;
+  bool wanted_ = false, busy_ = false, stop_ = false;
+  std::atomic<int> error_{0};
+  std::thread thread_;  // last: starts once the members above exist
+};
+
+OutputFile::OutputFile() = default;
 OutputFile::~OutputFile() { abandon(); }
+
+bool OutputFile::stop_sync_thread() {
+  if (!sync_) return true;
+  sync_->stop();
+  const int e = sync_->error();
+  sync_.reset();
+  if (e == 0) return true;
+  errno = e;
+  return false;
+}
 
 std::string OutputFile::display_name() const { return is_stdout_ ? "stdout" : path_; }
 
@@ -53,6 +137,8 @@ Expected<void> OutputFile::open(const std::string& path, WriteMode mode) {
   is_stdout_ = path == "-";
   temp_.clear();
   last_sync_us_ = monotonic_us();
+  fsync_ = g_fsync.load() != nullptr ? g_fsync.load() : &::fsync;
+  sync_interval_s_ = g_interval_s.load() >= 0.0 ? g_interval_s.load() : kLiveSyncInterval_s;
   if (is_stdout_) {
     f_ = stdout;
     return {};
@@ -84,6 +170,7 @@ Expected<void> OutputFile::open(const std::string& path, WriteMode mode) {
     return fail(StatusCode::kUnavailable, "cannot create");
   }
   std::setvbuf(f_, nullptr, _IOFBF, 1 << 16);
+  if (mode == WriteMode::kLive) sync_ = std::make_unique<SyncThread>(fd, fsync_);
   return {};
 }
 
@@ -98,24 +185,30 @@ Expected<void> OutputFile::write(std::string_view bytes) {
 Expected<void> OutputFile::sync_now() {
   last_sync_us_ = monotonic_us();
   if (is_stdout_) return {};
-  // EINVAL: a device or pipe that cannot be synced; nothing is lost by that.
-  if (::fsync(::fileno(f_)) != 0 && errno != EINVAL && errno != EROFS) {
-    return fail(StatusCode::kDataLoss, "write failed");
-  }
+  if (sync_fd(fsync_, ::fileno(f_)) != 0) return fail(StatusCode::kDataLoss, "write failed");
   return {};
 }
 
 Expected<void> OutputFile::flush() {
   if (f_ == nullptr) return Error::at(StatusCode::kFailedPrecondition, path_, 0, "", "not open");
   if (std::fflush(f_) != 0) return fail(StatusCode::kDataLoss, "write failed");
+  if (!sync_) return {};
+  if (const int e = sync_->error(); e != 0) {
+    errno = e;
+    return fail(StatusCode::kDataLoss, "write failed");
+  }
   const double since_s = static_cast<double>(monotonic_us() - last_sync_us_) * 1e-6;
-  if (mode_ == WriteMode::kLive && since_s >= kLiveSyncInterval_s) return sync_now();
+  if (since_s >= sync_interval_s_) {
+    last_sync_us_ = monotonic_us();
+    sync_->request();
+  }
   return {};
 }
 
 Expected<void> OutputFile::commit() {
   if (f_ == nullptr) return {};
   if (std::fflush(f_) != 0) return fail(StatusCode::kDataLoss, "write failed");
+  if (!stop_sync_thread()) return fail(StatusCode::kDataLoss, "write failed");
   if (auto s = sync_now(); !s) return s;
   if (is_stdout_) {
     f_ = nullptr;
@@ -143,6 +236,7 @@ Expected<void> OutputFile::commit() {
 }
 
 void OutputFile::abandon() {
+  (void)stop_sync_thread();  // before the descriptor closes; its error is moot now
   if (f_ != nullptr) {
     if (is_stdout_) {
       std::fflush(f_);

@@ -7,11 +7,17 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <condition_variable>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace ahrs::host {
@@ -143,6 +149,96 @@ TEST(OutputFile, LiveWritesInPlaceAndReportsAnErrorAtOnce) {
   ASSERT_TRUE(full.open("/dev/full", WriteMode::kLive).ok());
   ASSERT_TRUE(full.write("line 1\n").ok());
   EXPECT_FALSE(full.flush().ok());  // the first flush already fails
+}
+
+// A stand-in for a disk whose fsync takes long (an SD card, a busy disk): it blocks until the
+// test releases it (at most 10 s).
+std::atomic<int> g_syncs{0};
+std::atomic<bool> g_sync_returned{false};
+std::mutex g_sync_m;
+std::condition_variable g_sync_cv;
+bool g_sync_released = false;
+
+int blocking_fsync(int /*fd*/) {
+  ++g_syncs;
+  std::unique_lock<std::mutex> lock(g_sync_m);
+  g_sync_cv.wait_for(lock, std::chrono::seconds(10), [] { return g_sync_released; });
+  g_sync_returned = true;
+  return 0;
+}
+
+int failing_fsync(int /*fd*/) {
+  ++g_syncs;
+  errno = EIO;
+  return -1;
+}
+
+/// Waits (up to 10 s) until `done()`.
+template <typename F>
+bool eventually(F done) {
+  for (int i = 0; i < 10000; ++i) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return false;
+}
+
+// The thread that reads the board writes its live files and never waits for their fsync: while
+// one fsync is under way, flush() returns and queues no second one; commit() syncs the rest.
+TEST(OutputFile, LiveFlushNeverWaitsForTheDisk) {
+  const fs::path d = fresh_dir("live-slow-disk");
+  g_syncs = 0;
+  g_sync_returned = false;
+  g_sync_released = false;
+  const auto release = [] {
+    {
+      const std::lock_guard<std::mutex> lock(g_sync_m);
+      g_sync_released = true;
+    }
+    g_sync_cv.notify_all();
+  };
+  struct Restore {
+    decltype(release)& r;
+    ~Restore() {
+      r();
+      testing::set_live_sync(nullptr, -1.0);
+    }
+  } restore{release};
+  testing::set_live_sync(&blocking_fsync, 0.0);  // every flush asks for an fsync
+  OutputFile f;
+  ASSERT_TRUE(f.open((d / "rec.log").string(), WriteMode::kLive).ok());
+  ASSERT_TRUE(f.write("line 1\n").ok());
+  ASSERT_TRUE(f.flush().ok());
+  ASSERT_FALSE(g_sync_returned.load());  // flush() came back while the fsync still ran
+  ASSERT_TRUE(eventually([] { return g_syncs.load() == 1; }));
+  for (int i = 0; i < 100; ++i) {
+    ASSERT_TRUE(f.write("more\n").ok());
+    ASSERT_TRUE(f.flush().ok());
+  }
+  EXPECT_FALSE(g_sync_returned.load());
+  EXPECT_EQ(g_syncs.load(), 1);  // and asked for no other meanwhile
+  release();
+  ASSERT_TRUE(f.commit().ok());
+  EXPECT_EQ(g_syncs.load(), 2);  // commit's own
+  EXPECT_EQ(slurp(d / "rec.log").size(), 7u + 100u * 5u);
+}
+
+// A failed background fsync is the next flush()'s error, and what was written stays.
+TEST(OutputFile, AFailedLiveFsyncIsTheNextFlushsError) {
+  const fs::path d = fresh_dir("live-sync-error");
+  testing::set_live_sync(&failing_fsync, 0.0);
+  OutputFile f;
+  ASSERT_TRUE(f.open((d / "rec.log").string(), WriteMode::kLive).ok());
+  ASSERT_TRUE(f.write("line 1\n").ok());
+  Expected<void> s;
+  ASSERT_TRUE(eventually([&] { return !(s = f.flush()).ok(); }));
+  EXPECT_NE(s.message().find("rec.log: write failed: Input/output error"), std::string::npos)
+      << s.message();
+  EXPECT_EQ(slurp(d / "rec.log"), "line 1\n");
+  OutputFile g;  // commit() syncs itself and says so too
+  ASSERT_TRUE(g.open((d / "other.log").string(), WriteMode::kLive).ok());
+  EXPECT_FALSE(g.commit().ok());
+  testing::set_live_sync(nullptr, -1.0);
 }
 
 TEST(OutputFile, ACreateErrorNamesThePath) {

@@ -10,8 +10,12 @@
 //             target is left exactly as it was.
 //   kLive     a file whose point is to grow while the program runs (`record --to`, `run --out`,
 //             `run --record`). Written in place; flush() hands what was written to the kernel
-//             and fsyncs it at most once per kLiveSyncInterval_s; commit() flushes and fsyncs
-//             the rest. Every error is returned at once.
+//             and, at most once per kLiveSyncInterval_s, asks the file's sync thread for an
+//             fsync: the caller (the thread that reads the board) never waits for the disk, whose
+//             fsync can take seconds on a busy disk or an SD card while the serial line's
+//             kernel buffer holds well under a second of a 1 kHz board. While one fsync runs no
+//             other is queued. A failed fsync is returned by the next flush() or commit().
+//             commit() flushes and fsyncs the rest itself. Every error is returned at once.
 // "-" is stdout in both modes (written directly). An existing target that is not a regular
 // file (/dev/null, /dev/full, a FIFO, a terminal) is written directly too (renaming onto a
 // device node would replace it); a symbolic link is followed, so the file it points to is
@@ -25,6 +29,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
@@ -38,9 +43,15 @@ enum class WriteMode : std::uint8_t { kReplace, kLive };
 /// kLive files are fsync'd at most this often (and at commit()).
 inline constexpr double kLiveSyncInterval_s = 1.0;
 
+namespace testing {
+/// Tests only: the fsync(2) that kLive files call (nullptr: fsync again) and the interval
+/// (negative: kLiveSyncInterval_s), for the OutputFiles opened after the call.
+void set_live_sync(int (*fsync_fn)(int), double interval_s);
+}  // namespace testing
+
 class OutputFile {
  public:
-  OutputFile() = default;
+  OutputFile();
   ~OutputFile();  ///< abandon() unless committed
   OutputFile(const OutputFile&) = delete;
   OutputFile& operator=(const OutputFile&) = delete;
@@ -65,8 +76,12 @@ class OutputFile {
   [[nodiscard]] std::string display_name() const;
 
  private:
+  struct SyncThread;  ///< a kLive file's background fsync (output_file.cpp)
+
   Expected<void> fail(StatusCode code, std::string_view what);
   Expected<void> sync_now();
+  /// Stops the sync thread (waits for an fsync under way); false, errno set, when one failed.
+  bool stop_sync_thread();
 
   std::FILE* f_ = nullptr;
   std::string path_;    ///< as given
@@ -75,6 +90,9 @@ class OutputFile {
   WriteMode mode_ = WriteMode::kReplace;
   bool is_stdout_ = false;
   std::int64_t last_sync_us_ = 0;
+  double sync_interval_s_ = kLiveSyncInterval_s;
+  int (*fsync_)(int) = nullptr;
+  std::unique_ptr<SyncThread> sync_;
 };
 
 /// A file a command reads or writes, named by the flag (or argument) that gave it.
