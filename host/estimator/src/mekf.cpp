@@ -18,8 +18,9 @@
 //                  Phi = integral of C dt, and c = M b_hat - (Phib - LP(Phib)), Phib = integral
 //                  of C b_hat dt (the bias actually used). So H = [H_e, H_e M]: the bias is
 //                  observed in motion on the two horizontal earth axes, with the lag modelled.
-//   magnetometer:  heading of mean(C m) in the horizontal plane vs. declination -> e_z only;
-//                  its gain on tilt is zeroed, so a disturbed field can never tilt the estimate.
+//   magnetometer:  heading of mean(C m) in the horizontal plane vs. declination: e_z and, by
+//                  tan(dip), the tilt about the field's horizontal direction (update_mag); its
+//                  gain on tilt is zeroed, so a disturbed field can never tilt the estimate.
 //   rest:          low-passed gyro = b + noise, when at rest.
 // Each update: soft Mahalanobis gate (R inflated so that the normalised innovation is at the
 // gate; counted), Joseph form, symmetric P with a variance floor, then one error injection.
@@ -416,22 +417,32 @@ void MekfFilter::update_mag(const Eigen::Vector3d& m_n, double t) {
     if (mag_reject_time_s_ <= cfg_.mag_reject_timeout_s) return;
     r_factor = 4.0;
   }
-  // Heading-only update: measured azimuth of the horizontal field vs. the declination.
-  const double y = wrap_pi(cfg_.declination_rad - std::atan2(m_n.y(), m_n.x()) - dx_(2));
+  // Heading update: measured azimuth of the horizontal field vs. the declination. A tilt error
+  // moves the horizontal field too, by tan(dip) (2.6-2.9 on BROAD) times the tilt about the
+  // field's horizontal direction: with m = C_hat m_true = m_true - e x m_true the azimuth's error
+  // is -e_z + Z (m_x e_x + m_y e_y) / H^2, so H = [-Z m_x / H^2, -Z m_y / H^2, 1, 0, 0, 0]. The
+  // tilt's uncertainty thus enters S, and the accelerometer's tilt correction of this window
+  // enters the innovation (y - H dx).
+  Eigen::Matrix<double, 1, 6> h = Eigen::Matrix<double, 1, 6>::Zero();
+  const double zh2 = m_n.z() / (hnorm * hnorm);
+  h(0) = -zh2 * m_n.x();
+  h(1) = -zh2 * m_n.y();
+  h(2) = 1.0;
+  const double y = wrap_pi(cfg_.declination_rad - std::atan2(m_n.y(), m_n.x()) - h.dot(dx_));
   // At rest the field does not change, so its error is the sensor's noise and a constant offset
   // of the place; in motion the field's errors from place to place come on top.
   const double sh = est_.flags.at_rest ? cfg_.mag_heading_rest_std_rad : cfg_.mag_heading_std_rad;
   const double r = sh * sh * r_factor;
-  double s = p_(2, 2) + r;
+  const Eigen::Matrix<double, 1, 6> hp = h * p_;
+  double s = hp.dot(h) + r;
   double r_scale = 1.0;
   soft_gate(y * y / s, r_scale);
   s += (r_scale - 1.0) * r;
-  // H = [0 0 1 0 0 0]: HP is row 2 of P.
-  Vec6 k = p_.col(2) / s;
+  Vec6 k = hp.transpose() / s;
   k(0) = 0.0;  // the magnetometer never changes inclination
   k(1) = 0.0;
   if (r_scale > 1.0 || std::abs(y) > kLinearRad) k.tail<3>().setZero();  // as in update_accel
-  joseph<1>(p_, k, Eigen::Matrix<double, 1, 6>(p_.row(2)), Eigen::Matrix<double, 1, 1>(s));
+  joseph<1>(p_, k, hp, Eigen::Matrix<double, 1, 1>(s));
   dx_ += k * y;
   est_.flags.mag_used = true;
 }
