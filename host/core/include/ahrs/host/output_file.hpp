@@ -11,11 +11,12 @@
 //   kLive     a file whose point is to grow while the program runs (`record --to`, `run --out`,
 //             `run --record`). Written in place; flush() hands what was written to the kernel
 //             and, at most once per kLiveSyncInterval_s, asks the file's sync thread for an
-//             fsync: the caller (the thread that reads the board) never waits for the disk, whose
-//             fsync can take seconds on a busy disk or an SD card while the serial line's
-//             kernel buffer holds well under a second of a 1 kHz board. While one fsync runs no
-//             other is queued. A failed fsync is returned by the next flush() or commit().
-//             commit() flushes and fsyncs the rest itself. Every error is returned at once.
+//             fsync: the caller (the thread that reads the board) never waits for the disk. An
+//             fsync lasts as long as the disk takes to write back, which a busy disk or an SD
+//             card does not bound, while a serial line's kernel buffer holds about a second of a
+//             1 kHz board. While one fsync runs no other is queued. A failed fsync is returned
+//             by the next flush() or commit(). commit() flushes and fsyncs the rest itself.
+//             Every error is returned at once.
 // "-" is stdout in both modes (written directly). An existing target that is not a regular
 // file (/dev/null, /dev/full, a FIFO, a terminal) is written directly too (renaming onto a
 // device node would replace it); a symbolic link is followed, so the file it points to is
