@@ -199,7 +199,8 @@ double max_yaw_error_deg(const std::string& csv, const std::string& truth_csv) {
 
 // The guided session: six positions (the board first lies level, which the first prompt, x-down,
 // refuses and asks again), then a sweep; the file and the board's record. Tolerances (stated in
-// docs/calibration.md): accel null and span within 3 codes of the truth, mag null within 40 and
+// docs/calibration.md): accel null and span within four standard deviations of the averaged
+// noise (below), mag null within 40 and
 // span within 0.3 %; after calibration every orientation's accel within 0.02 m/s^2 and field
 // direction within 0.5 deg; on a full 360 deg turn the heading within 2 deg after the first 10 s.
 TEST_F(GuidedCal, AccelAndMagRecoverTheKnownErrorsAndTheHeading) {
@@ -242,21 +243,40 @@ TEST_F(GuidedCal, AccelAndMagRecoverTheKnownErrorsAndTheHeading) {
   ASSERT_TRUE(truth.ok()) << truth.error();
   const auto null = [](auto mx, auto mn) { return (double(mx) + double(mn)) / 2; };
   const auto span = [](auto mx, auto mn) { return double(mx) - double(mn); };
+  // The accel bounds follow from the board's noise: each position is the mean of kAverageS of
+  // samples, so max and min each carry sigma / sqrt(N) of noise; null and span are their half sum
+  // and difference. Four standard deviations of each, and never below 3 codes (the floor of the
+  // codes and the rounding of the file's integers).
+  constexpr double kAverageS = 1.5;  // accel.script
+  board::SimOptions errors_opt;
+  ASSERT_TRUE(board::load_scenario_file(path("errors.toml"), errors_opt).ok());
+  const sim::SensorModel errors_model(errors_opt.sensors, errors_opt.rate_hz,
+                                      errors_opt.scenario.g_mps2);
+  std::array<double, 3> null_bound{}, span_bound{};
+  for (std::size_t i = 0; i < 3; ++i) {
+    const double sigma_codes =
+        errors_model.noise_sigma_v()[i] / errors_opt.sensors.vref_v * 65536.0;
+    const double mean_sigma = sigma_codes / std::sqrt(kAverageS * errors_opt.rate_hz);
+    null_bound[i] = std::max(3.0, 4 * mean_sigma / std::sqrt(2.0));
+    span_bound[i] = std::max(3.0, 4 * mean_sigma * std::sqrt(2.0));
+  }
   for (std::size_t i = 0; i < 3; ++i) {
     std::printf(
-        "axis %zu: accel null %+.1f codes, span %+.1f codes; mag null %+.1f codes, span "
-        "%+.3f %% (recovered - truth)\n",
+        "axis %zu: accel null %+.1f codes (bound %.1f), span %+.1f codes (bound %.1f); mag null "
+        "%+.1f codes, span %+.3f %% (recovered - truth)\n",
         i,
         null(got->accel_max[i], got->accel_min[i]) - null(truth->accel_max[i], truth->accel_min[i]),
+        null_bound[i],
         span(got->accel_max[i], got->accel_min[i]) - span(truth->accel_max[i], truth->accel_min[i]),
+        span_bound[i],
         null(got->mag_max[i], got->mag_min[i]) - null(truth->mag_max[i], truth->mag_min[i]),
         100 * (span(got->mag_max[i], got->mag_min[i]) / span(truth->mag_max[i], truth->mag_min[i]) -
                1));
     EXPECT_NEAR(null(got->accel_max[i], got->accel_min[i]),
-                null(truth->accel_max[i], truth->accel_min[i]), 3.0)
+                null(truth->accel_max[i], truth->accel_min[i]), null_bound[i])
         << i;
     EXPECT_NEAR(span(got->accel_max[i], got->accel_min[i]),
-                span(truth->accel_max[i], truth->accel_min[i]), 3.0)
+                span(truth->accel_max[i], truth->accel_min[i]), span_bound[i])
         << i;
     EXPECT_NEAR(null(got->mag_max[i], got->mag_min[i]), null(truth->mag_max[i], truth->mag_min[i]),
                 40.0)
