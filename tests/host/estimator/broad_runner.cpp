@@ -2,7 +2,10 @@
 // and per fold of the 2-fold split of the ten development trials (docs/evaluation.md).
 //   build/<dir>/tests/host/estimator/est_broad_runner [filter...] [key=value...] [fold=A|B|all]
 //   build/<dir>/tests/host/estimator/est_broad_runner cv [filter] key=v1,v2,... [key2=...]
-//   ... dump=DIR writes each trial's per-sample estimate, error and flags to DIR/<trial>_<f>.csv
+//   ... dump=DIR writes each trial's per-sample estimate, error, flags and bias to
+//   DIR/<trial>_<f>.csv (every filter, `mekf-smooth` and `mekf-back` too)
+// Besides the filters of AnyFilter and `mekf-smooth`, `mekf-back` is the smoother's backward pass
+// alone (the trial reversed in time), for studying the smoother.
 // key=value overrides FilterConfig fields (for studying sensitivity; the defaults are what counts).
 // `cv` runs the 2-fold protocol for a grid of values: for each fold it picks the grid point with
 // the lowest mean total RMSE on that fold and reports the other fold's figures with it, so every
@@ -53,6 +56,48 @@ struct Mean {
 
 using Trials = std::vector<sim::BroadTrial>;
 
+/// `mekf-back`: the smoother's backward pass alone (a causal mekf over the trial reversed in
+/// time, with the smoother's per-direction configuration), for studying the smoother.
+constexpr const char* kBackward = "mekf-back";
+
+std::vector<Estimate> backward_estimates(FilterConfig cfg, const sim::BroadTrial& t) {
+  cfg.mag_heading_std_rad = cfg.smooth_mag_heading_std_rad;
+  MekfFilter f(cfg);
+  const std::size_t n = t.samples.size();
+  std::vector<Estimate> out(n);
+  for (std::size_t k = n; k-- > 0;) {
+    ImuSample s = t.samples[k];
+    s.t_s = -s.t_s;
+    s.gyro_radps = -t.samples[k + 1 < n ? k + 1 : k].gyro_radps;
+    out[k] = f.update(s);
+  }
+  return out;
+}
+
+sim::BroadErrors run_backward(const FilterConfig& cfg, const sim::BroadTrial& t) {
+  std::vector<Eigen::Quaterniond> out;
+  for (const Estimate& e : backward_estimates(cfg, t)) out.push_back(ned_to_enu(e.q_nb));
+  return sim::broad_errors(out, t);
+}
+
+/// Every sample's estimate of `filter` on `t` (empty for an unknown filter).
+std::vector<Estimate> estimates(const std::string& filter, const FilterConfig& cfg,
+                                const sim::BroadTrial& t) {
+  if (filter == kBackward) return backward_estimates(cfg, t);
+  std::vector<Estimate> out;
+  if (filter == MekfSmoother::kName) {
+    MekfSmoother sm(cfg);
+    for (const auto& s : t.samples) sm.add(s);
+    sm.smooth();
+    for (std::size_t i = 0; i < sm.size(); ++i) out.push_back(sm.estimate(i));
+    return out;
+  }
+  auto f = AnyFilter::make(filter, cfg);
+  if (!f) return out;
+  for (const auto& s : t.samples) out.push_back(f->update(s));
+  return out;
+}
+
 /// Errors of `filter` with `cfg` on every trial (nullopt-like: rows = 0 for an unknown filter).
 std::vector<sim::BroadErrors> score(const std::string& filter, const FilterConfig& cfg,
                                     const Trials& trials) {
@@ -60,6 +105,10 @@ std::vector<sim::BroadErrors> score(const std::string& filter, const FilterConfi
   for (const auto& t : trials) {
     if (filter == MekfSmoother::kName) {
       out.push_back(sim::run_broad_smoother(cfg, t));
+      continue;
+    }
+    if (filter == kBackward) {
+      out.push_back(run_backward(cfg, t));
       continue;
     }
     auto f = AnyFilter::make(filter, cfg);
@@ -86,28 +135,30 @@ void print_mean(const char* label, const Mean& m) {
 void dump(const std::string& dir, const std::string& filter, const FilterConfig& cfg,
           const Trials& trials) {
   for (const auto& t : trials) {
-    auto f = AnyFilter::make(filter, cfg);
-    if (!f) return;
+    const std::vector<Estimate> est = estimates(filter, cfg, t);
+    if (est.empty()) return;
     const std::string path = dir + "/" + t.name + "_" + filter + ".csv";
     std::FILE* out = std::fopen(path.c_str(), "w");
     if (out == nullptr) return;
     std::fprintf(out,
                  "t,qw,qx,qy,qz,heading_err_deg,incl_err_deg,at_rest,mag_disturbed,mag_used,"
-                 "accel_rejected,bz_radps,p_heading_deg\n");
+                 "accel_rejected,bz_radps,p_heading_deg,bx_radps,by_radps,yaw_err_deg\n");
     for (std::size_t i = 0; i < t.samples.size(); ++i) {
-      const Estimate& e = f->update(t.samples[i]);
+      const Estimate& e = est[i];
       const Eigen::Quaterniond q = ned_to_enu(e.q_nb);
-      double h = NAN, incl = NAN;
+      double h = NAN, incl = NAN, yaw = NAN;  // yaw: the heading error with its sign (ENU, CCW)
       if (t.gt[i].coeffs().allFinite()) {
         const Eigen::Quaterniond d = q * t.gt[i].normalized().conjugate();
         const double w = std::abs(d.w()), z = std::abs(d.z());
         h = 2.0 * std::atan2(z, w) * 180.0 / kPi;
+        yaw = 2.0 * std::atan2(d.w() < 0 ? -d.z() : d.z(), w) * 180.0 / kPi;
         incl = 2.0 * std::acos(std::min(1.0, std::hypot(w, z))) * 180.0 / kPi;
       }
-      std::fprintf(out, "%.5f,%.8f,%.8f,%.8f,%.8f,%.4f,%.4f,%d,%d,%d,%d,%.6e,%.4f\n",
+      std::fprintf(out, "%.5f,%.8f,%.8f,%.8f,%.8f,%.4f,%.4f,%d,%d,%d,%d,%.6e,%.4f,%.6e,%.6e,%.4f\n",
                    t.samples[i].t_s, q.w(), q.x(), q.y(), q.z(), h, incl, e.flags.at_rest,
                    e.flags.mag_disturbed, e.flags.mag_used, e.flags.accel_rejected,
-                   e.gyro_bias_radps.z(), std::sqrt(e.attitude_cov_rad2(2, 2)) * 180.0 / kPi);
+                   e.gyro_bias_radps.z(), std::sqrt(e.attitude_cov_rad2(2, 2)) * 180.0 / kPi,
+                   e.gyro_bias_radps.x(), e.gyro_bias_radps.y(), yaw);
     }
     std::fclose(out);
   }
