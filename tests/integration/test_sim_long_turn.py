@@ -10,11 +10,14 @@ and compared with the truth by the board's counter (scripts/attitude_error.py). 
 gyros drifts the whole time and there is no rest to measure it, so the filter must follow it
 through the magnetometer in motion:
 
-  default             heading RMSE <= 1.5 deg, largest total error <= 3 deg (the filter with the
-                      board's gyro bias walk; measured 0.73 and 1.70 deg)
+  default             heading RMSE <= 0.9 deg, largest total error <= 2 deg (the filter with the
+                      board's gyro bias walk; measured 0.45 and 1.03 deg with the gyro scale
+                      state, 0.73 and 1.70 deg before it)
   negative control    the same replay with BROAD's bias walk ([filter.params]
                       gyro_bias_rw_radps2_rthz = 5e-6, the estimator's generic default) must
-                      fail that bound (measured 3.45 and 6.11 deg): the test can tell the two.
+                      fail that bound (measured 1.19 and 2.62 deg; 3.45 and 6.11 before the scale
+                      state, whose random walk, at a constant rate, follows part of a drifting
+                      vertical bias): the test can tell the two.
 """
 
 import argparse
@@ -26,8 +29,8 @@ import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
-MAX_YAW_RMSE_DEG = 1.5
-MAX_TOTAL_DEG = 3.0
+MAX_YAW_RMSE_DEG = 0.9
+MAX_TOTAL_DEG = 2.0
 
 
 def run(cmd):

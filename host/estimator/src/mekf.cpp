@@ -1,12 +1,18 @@
 // `mekf`: the default filter, a multiplicative (error-state) EKF.
 //
-// Nominal state: q (body -> NED), b (gyro bias, body). Error state x = (e, db), 6:
-//   q = exp(e) (x) q_hat   (e: rotation vector in NED),   b = b_hat + db.
-// Propagation per sample: q_hat <- q_hat (x) exp((w - b_hat) dt)   (eq. 9, exact for constant w)
-//   e' = -C_nb db - C_nb n,  db' = n_b   =>  F = [I  -C dt; 0  I].
-// Because every F is unipotent, the product over a window of samples is [I  -sum(C dt); 0  I]
-// exactly, so the covariance is propagated once per update window (update_period_s) with the
-// accumulated sum(C dt): the per-sample cost is the quaternion step and a few sums.
+// Nominal state: q (body -> NED), b (gyro bias, body), k (gyro scale correction per body axis).
+// Error state x = (e, db, dk), 9:
+//   q = exp(e) (x) q_hat   (e: rotation vector in NED),   b = b_hat + db,   k = k_hat + dk.
+// Propagation per sample, with the rate w = (1 - k_hat) (gyro - b_hat) per axis:
+//   q_hat <- q_hat (x) exp(w dt)   (eq. 9, exact for constant w)
+//   e' = -C_nb (db + diag(u) dk) - C_nb n,  db' = n_b,  dk' = n_k   (u = gyro - b_hat)
+//   =>  F = [I  -C dt  -C diag(u) dt; 0  I  0; 0  0  I].
+// Because every F is unipotent of this form, the product over a window of samples is
+// [I  -sum(C dt)  -sum(C diag(u) dt); 0 I 0; 0 0 I] exactly, so the covariance is propagated once
+// per update window (update_period_s) with the accumulated sums: the per-sample cost is the
+// quaternion step and a few sums. A scale error turns the heading by the scale times the angle
+// turned about each axis (BROAD's slow rotation turns 3800 deg about the vertical), which neither
+// the bias nor white noise describes; the field and the accelerometer observe it through e.
 // Process noise n: white noise (density measured at rest) and an error proportional to the rate
 // (scale factor, misalignment: relative density gyro_scale_noise), C diag(w^2) C^T dt.
 // Measurements, once per window, expressed in NED with the current q_hat:
@@ -33,8 +39,9 @@
 namespace ahrs::est {
 
 namespace {
-using Mat6 = MekfFilter::Mat6;
-using Vec6 = MekfFilter::Vec6;
+using Mat = MekfFilter::Mat;
+using Vec = MekfFilter::Vec;
+constexpr int kN = MekfFilter::kStates;
 constexpr double kVarFloor = 1e-14;
 constexpr double kMinNoiseSamples = 300.0;  // rest samples before the measured noise is used
 constexpr double kMaxMagDelayS = 0.05;      // bound of the learned magnetometer delay
@@ -46,12 +53,14 @@ constexpr double kLinearRad = 0.35;
 /// as P - K (HP) - (HP)^T K^T + K S K^T with S = H P H^T + R (exact for any gain K, so it stays
 /// valid for the partly zeroed gains below).
 template <int M>
-void joseph(Mat6& p, const Eigen::Matrix<double, 6, M>& k, const Eigen::Matrix<double, M, 6>& hp,
+void joseph(Mat& p, const Eigen::Matrix<double, kN, M>& k, const Eigen::Matrix<double, M, kN>& hp,
             const Eigen::Matrix<double, M, M>& s) {
-  const Mat6 khp = k * hp;
-  p += k * s * k.transpose() - khp - khp.transpose();
-  p = 0.5 * (p + p.transpose());
-  for (int i = 0; i < 6; ++i) p(i, i) = std::max(p(i, i), kVarFloor);
+  // Coefficient-based products: at this size Eigen's default (blocked GEMM) costs more.
+  const Mat khp = k.lazyProduct(hp);
+  const Eigen::Matrix<double, kN, M> ks = k.lazyProduct(s);
+  p += ks.lazyProduct(k.transpose()) - khp - khp.transpose();  // symmetric but for rounding:
+                                                               // measurement_update restores it
+  for (int i = 0; i < kN; ++i) p(i, i) = std::max(p(i, i), kVarFloor);
 }
 
 /// Quaternion of a small rotation vector: the exponential map by its series (error below 1e-12
@@ -89,6 +98,7 @@ void MekfFilter::initialise(const ImuSample& s, bool use_mag, bool keep_bias) {
   q_ = attitude_from_accel_mag(s.accel_mps2, s.mag, use_mag, cfg_.declination_rad);
   const double tilt0 = 0.05, head0 = use_mag ? 0.2 : 1.0;  // rad, 1 sigma
   const Eigen::Matrix3d bias_cov = p_.block<3, 3>(3, 3);
+  const Eigen::Matrix3d scale_cov = p_.block<3, 3>(6, 6);
   p_.setZero();
   p_.diagonal().head<3>() << tilt0 * tilt0, tilt0 * tilt0, head0 * head0;
   if (keep_bias && bias_cov.allFinite() && bias_cov.trace() > 0.0 && bias_.allFinite()) {
@@ -96,7 +106,14 @@ void MekfFilter::initialise(const ImuSample& s, bool use_mag, bool keep_bias) {
   } else {
     bias_.setZero();
     const double b0 = cfg_.bias_estimation ? cfg_.gyro_bias_init_std_radps : 0.0;
-    p_.diagonal().tail<3>().setConstant(std::max(b0 * b0, kVarFloor));
+    p_.diagonal().segment<3>(3).setConstant(std::max(b0 * b0, kVarFloor));
+  }
+  if (keep_bias && scale_cov.allFinite() && scale_cov.trace() > 0.0 && scale_.allFinite()) {
+    p_.block<3, 3>(6, 6) = scale_cov;
+  } else {
+    scale_.setZero();
+    const double k0 = cfg_.gyro_scale_estimation ? cfg_.gyro_scale_init_std : 0.0;
+    p_.diagonal().tail<3>().setConstant(std::max(k0 * k0, kVarFloor));
   }
   reset_window();
   mag_mean_valid_ = false;
@@ -106,6 +123,8 @@ void MekfFilter::initialise(const ImuSample& s, bool use_mag, bool keep_bias) {
   acc_lp_n_.y = q_ * s.accel_mps2;
   phi_.setZero();
   phib_.setZero();
+  phis_.setZero();
+  phisk_.setZero();
   rest_time_s_ = 0.0;
   rest_anchor_ = s.gyro_radps;
   time_since_init_s_ = 0.0;
@@ -135,17 +154,23 @@ const Estimate& MekfFilter::update(const ImuSample& s) {
   if (action == SampleGate::Action::kReject) return est_;
   const bool use_mag = cfg_.mag_enabled && mag_usable(s);
   if (!use_mag) ++counters_.mag_ignored;
+  bool updated = false;
   if (action == SampleGate::Action::kInitialise) {
     initialise(s, use_mag, counters_.reinitialisations > 1);
     est_.flags.gated = est_.flags.accel_rejected = est_.flags.mag_used = false;
   } else {
     propagate(s, use_mag, dt);
     if (cfg_.rest_detection) detect_rest(s, dt);
-    if (window_s_ >= cfg_.update_period_s) measurement_update(window_s_);
+    if (window_s_ >= cfg_.update_period_s) {
+      measurement_update(window_s_);
+      updated = true;
+    }
   }
   est_.t_s = s.t_s;
   publish();
-  if (!state_finite()) {  // cannot happen with bounded input; never emit NaN
+  // Cannot happen with bounded input; never emit NaN. What the measurement update changes is
+  // checked after it, the rest after every sample.
+  if (!state_finite(updated)) {
     ++counters_.state_resets;
     initialise(s, use_mag, false);
     publish();
@@ -153,19 +178,23 @@ const Estimate& MekfFilter::update(const ImuSample& s) {
   return est_;
 }
 
-bool MekfFilter::state_finite() const {
-  return q_.coeffs().allFinite() && bias_.allFinite() && p_.allFinite() &&
-         acc_lp_n_.y.allFinite() && phi_.allFinite() && phib_.allFinite() &&
+bool MekfFilter::state_finite(bool after_update) const {
+  if (!q_.coeffs().allFinite() || !acc_lp_n_.y.allFinite()) return false;
+  if (!after_update) return est_.attitude_cov_rad2.diagonal().allFinite();
+  return bias_.allFinite() && scale_.allFinite() && p_.allFinite() && phi_.allFinite() &&
+         phib_.allFinite() && phis_.allFinite() && phisk_.allFinite() &&
          est_.attitude_cov_rad2.allFinite();
 }
 
 void MekfFilter::propagate(const ImuSample& s, bool use_mag, double dt) {
-  // Strapdown step, eq. (9) with the bias removed.
-  const Eigen::Vector3d w = s.gyro_radps - bias_;
+  // Strapdown step, eq. (9) with the bias removed and the scale corrected.
+  const Eigen::Vector3d u = s.gyro_radps - bias_;
+  const Eigen::Vector3d w = u - scale_.cwiseProduct(u);
   q_ = q_ * small_exp(w * dt);
   q_.normalize();
   const Eigen::Matrix3d c = q_.toRotationMatrix();  // C_nb: body -> NED
   sum_c_dt_.noalias() += c * dt;
+  sum_cw_dt_.noalias() += c * (u * dt).asDiagonal();
   sum_w2_dt_ += w.cwiseAbs2() * dt;
   window_s_ += dt;
   time_since_init_s_ += dt;
@@ -226,14 +255,20 @@ void MekfFilter::measurement_update(double t) {
   // Lag model of the accelerometer's bias observation, low-passed at the window rate.
   phi_ += sum_c_dt_;
   phib_.noalias() += sum_c_dt_ * bias_;
+  phis_ += sum_cw_dt_;
+  phisk_.noalias() += sum_cw_dt_ * scale_;
   win_coeffs_.set(cfg_.accel_lp_tau_s, t);
   if (!win_started_) {
     win_coeffs_.start(phi_lp_, Eigen::Matrix3d(phi_ - sum_c_dt_));
     win_coeffs_.start(phib_lp_, Eigen::Vector3d(phib_ - sum_c_dt_ * bias_));
+    win_coeffs_.start(phis_lp_, Eigen::Matrix3d(phis_ - sum_cw_dt_));
+    win_coeffs_.start(phisk_lp_, Eigen::Vector3d(phisk_ - sum_cw_dt_ * scale_));
     win_started_ = true;
   }
   win_coeffs_.step(phi_lp_, phi_);
   win_coeffs_.step(phib_lp_, phib_);
+  win_coeffs_.step(phis_lp_, phis_);
+  win_coeffs_.step(phisk_lp_, phisk_);
 
   est_.flags.gated = false;
   est_.flags.accel_rejected = false;
@@ -249,6 +284,7 @@ void MekfFilter::measurement_update(double t) {
   if (cfg_.bias_estimation && est_.flags.at_rest) update_rest();
   // Sequential updates: each one's innovation is taken relative to the corrections before it
   // (y - H dx), and the sum is injected once per window.
+  p_ = 0.5 * (p_ + p_.transpose());
   if (!dx_.isZero(0.0)) inject(dx_);
   reset_window();
 }
@@ -257,6 +293,7 @@ void MekfFilter::measurement_update(double t) {
 void MekfFilter::reset_window() {
   dx_.setZero();
   sum_c_dt_.setZero();
+  sum_cw_dt_.setZero();
   sum_w2_dt_.setZero();
   sum_m_n_.setZero();
   sum_u_n_.setZero();
@@ -286,24 +323,36 @@ void MekfFilter::learn_mag_delay(const Eigen::Vector3d& a, const Eigen::Vector3d
 }
 
 void MekfFilter::propagate_covariance(double t) {
-  // P <- F P F^T + Q with F = [I G; 0 I], G = -sum(C dt) (see the header comment).
-  const Eigen::Matrix3d g = -sum_c_dt_;
+  // P <- F P F^T + Q with F = [I G Gs; 0 I 0; 0 0 I], G = -sum(C dt), Gs = -sum(C diag(u) dt)
+  // (see the header comment). With P = [A B E; B' D F; E' F' K] only the first block row and
+  // column change: X1 = B + G D + Gs F', X2 = E + G F + Gs K, A <- A + G B' + Gs E' + X1 G' +
+  // X2 Gs'.
+  const Eigen::Matrix3d g = -sum_c_dt_, gs = -sum_cw_dt_;
   const Eigen::Matrix3d a = p_.block<3, 3>(0, 0), b = p_.block<3, 3>(0, 3),
-                        d = p_.block<3, 3>(3, 3);
-  const Eigen::Matrix3d gd = g * d;
+                        d = p_.block<3, 3>(3, 3), e = p_.block<3, 3>(0, 6),
+                        f = p_.block<3, 3>(3, 6), kk = p_.block<3, 3>(6, 6);
+  const Eigen::Matrix3d x1 = b + g * d + gs * f.transpose();
+  const Eigen::Matrix3d x2 = e + g * f + gs * kk;
   const double sg = gyro_noise_radps_rthz();
   const double sb2 =
       cfg_.bias_estimation ? cfg_.gyro_bias_rw_radps2_rthz * cfg_.gyro_bias_rw_radps2_rthz : 0.0;
-  Eigen::Matrix3d a2 = a + g * b.transpose() + b * g.transpose() + gd * g.transpose();
+  Eigen::Matrix3d a2 =
+      a + g * b.transpose() + gs * e.transpose() + x1 * g.transpose() + x2 * gs.transpose();
   a2.diagonal().array() += sg * sg * t;
   // Rate-proportional gyro error: body noise diag(s^2 w^2 dt), rotated into NED.
   const Eigen::Matrix3d c = q_.toRotationMatrix();
   const double ss2 = cfg_.gyro_scale_noise * cfg_.gyro_scale_noise;
   a2.noalias() += c * (ss2 * sum_w2_dt_).asDiagonal() * c.transpose();
   p_.block<3, 3>(0, 0) = 0.5 * (a2 + a2.transpose());
-  p_.block<3, 3>(0, 3) = b + gd;
-  p_.block<3, 3>(3, 0) = p_.block<3, 3>(0, 3).transpose();
+  p_.block<3, 3>(0, 3) = x1;
+  p_.block<3, 3>(3, 0) = x1.transpose();
+  p_.block<3, 3>(0, 6) = x2;
+  p_.block<3, 3>(6, 0) = x2.transpose();
   p_.block<3, 3>(3, 3).diagonal().array() += sb2 * t;
+  if (cfg_.gyro_scale_estimation) {
+    p_.block<3, 3>(6, 6).diagonal().array() +=
+        cfg_.gyro_scale_rw_rthz * cfg_.gyro_scale_rw_rthz * t;
+  }
 }
 
 void MekfFilter::soft_gate(double d2, double& r_scale) {
@@ -328,22 +377,31 @@ void MekfFilter::update_accel() {
   const double gm = cfg_.gravity_mps2;
   Eigen::Matrix<double, 2, 3> he;
   he << 0, gm, 0, -gm, 0, 0;
-  Eigen::Matrix<double, 2, 6> h;
+  Eigen::Matrix<double, 2, kN> h;
   h.leftCols<3>() = he;
+  // The lag model of the bias, and the same for the scale correction (its rate term C diag(u)).
   const Eigen::Matrix3d m = phi_ - phi_lp_.y;
-  const Eigen::Vector3d known = m * bias_ - (phib_ - phib_lp_.y);
-  h.rightCols<3>() = cfg_.bias_estimation ? Eigen::Matrix<double, 2, 3>(he * m)
-                                          : Eigen::Matrix<double, 2, 3>::Zero();
+  const Eigen::Matrix3d ms = phis_ - phis_lp_.y;
+  const Eigen::Vector3d known =
+      m * bias_ - (phib_ - phib_lp_.y) + ms * scale_ - (phisk_ - phisk_lp_.y);
+  h.middleCols<3>(3) = cfg_.bias_estimation ? Eigen::Matrix<double, 2, 3>(he * m)
+                                            : Eigen::Matrix<double, 2, 3>::Zero();
+  h.rightCols<3>() = cfg_.gyro_scale_estimation ? Eigen::Matrix<double, 2, 3>(he * ms)
+                                                : Eigen::Matrix<double, 2, 3>::Zero();
   // Innovation: measured minus predicted (the known lag term and the corrections so far).
   const Eigen::Vector2d y = gm * f_n.head<2>() / fn - he * known - h * dx_;
-  const Eigen::Matrix<double, 2, 6> hp = h * p_;
+  const Eigen::Matrix<double, 2, kN> hp = h.lazyProduct(p_);
   const double sa = cfg_.accel_std_mps2;
-  Eigen::Matrix2d s = hp * h.transpose();
+  Eigen::Matrix2d s = hp.lazyProduct(h.transpose());
   s.diagonal().array() += sa * sa;
   double r_scale = 1.0;
-  soft_gate(y.dot(s.ldlt().solve(y)), r_scale);
-  if (r_scale > 1.0) s.diagonal().array() += (r_scale - 1.0) * sa * sa;
-  Eigen::Matrix<double, 6, 2> k = hp.transpose() * s.inverse();
+  Eigen::Matrix2d s_inv = s.inverse();  // closed form at 2 x 2
+  soft_gate(y.dot(s_inv * y), r_scale);
+  if (r_scale > 1.0) {
+    s.diagonal().array() += (r_scale - 1.0) * sa * sa;
+    s_inv = s.inverse();
+  }
+  Eigen::Matrix<double, kN, 2> k = hp.transpose().lazyProduct(s_inv);
   k.row(2).setZero();  // the accelerometer never changes heading
   // A gated innovation, or one beyond the model's linear range (a start in motion), is not a
   // bias measurement: it corrects the tilt only.
@@ -351,8 +409,9 @@ void MekfFilter::update_accel() {
   // lag model does not describe.
   if (r_scale > 1.0 || y.norm() > kLinearRad * gm ||
       time_since_init_s_ < 2.0 * cfg_.accel_lp_tau_s) {
-    k.bottomRows<3>().setZero();
+    k.bottomRows<6>().setZero();
   }
+  if (!cfg_.gyro_scale_estimation) k.bottomRows<3>().setZero();
   joseph<2>(p_, k, hp, s);
   dx_ += k * y;
 }
@@ -423,7 +482,7 @@ void MekfFilter::update_mag(const Eigen::Vector3d& m_n, double t) {
   // is -e_z + Z (m_x e_x + m_y e_y) / H^2, so H = [-Z m_x / H^2, -Z m_y / H^2, 1, 0, 0, 0]. The
   // tilt's uncertainty thus enters S, and the accelerometer's tilt correction of this window
   // enters the innovation (y - H dx).
-  Eigen::Matrix<double, 1, 6> h = Eigen::Matrix<double, 1, 6>::Zero();
+  Eigen::Matrix<double, 1, kN> h = Eigen::Matrix<double, 1, kN>::Zero();
   const double zh2 = m_n.z() / (hnorm * hnorm);
   h(0) = -zh2 * m_n.x();
   h(1) = -zh2 * m_n.y();
@@ -433,15 +492,16 @@ void MekfFilter::update_mag(const Eigen::Vector3d& m_n, double t) {
   // of the place; in motion the field's errors from place to place come on top.
   const double sh = est_.flags.at_rest ? cfg_.mag_heading_rest_std_rad : cfg_.mag_heading_std_rad;
   const double r = sh * sh * r_factor;
-  const Eigen::Matrix<double, 1, 6> hp = h * p_;
+  const Eigen::Matrix<double, 1, kN> hp = h.lazyProduct(p_);
   double s = hp.dot(h) + r;
   double r_scale = 1.0;
   soft_gate(y * y / s, r_scale);
   s += (r_scale - 1.0) * r;
-  Vec6 k = hp.transpose() / s;
+  Vec k = hp.transpose() / s;
   k(0) = 0.0;  // the magnetometer never changes inclination
   k(1) = 0.0;
-  if (r_scale > 1.0 || std::abs(y) > kLinearRad) k.tail<3>().setZero();  // as in update_accel
+  if (r_scale > 1.0 || std::abs(y) > kLinearRad) k.tail<6>().setZero();  // as in update_accel
+  if (!cfg_.gyro_scale_estimation) k.tail<3>().setZero();
   joseph<1>(p_, k, hp, Eigen::Matrix<double, 1, 1>(s));
   dx_ += k * y;
   est_.flags.mag_used = true;
@@ -449,17 +509,19 @@ void MekfFilter::update_mag(const Eigen::Vector3d& m_n, double t) {
 
 void MekfFilter::update_rest() {
   // At rest the low-passed gyro measures the bias: z = gyro_lp - b_hat = db + v.
-  const Eigen::Vector3d y = gyro_lp_ - bias_ - dx_.tail<3>();
-  // H = [0 I]: HP is the bottom rows of P.
+  const Eigen::Vector3d y = gyro_lp_ - bias_ - dx_.segment<3>(3);
+  // H = [0 I 0]: HP is the bias rows of P.
   const double sr = cfg_.rest_bias_std_radps;
   const Eigen::Matrix3d s = p_.block<3, 3>(3, 3) + Eigen::Matrix3d::Identity() * (sr * sr);
-  const Eigen::Matrix<double, 6, 3> k = p_.rightCols<3>() * s.inverse();
-  joseph<3>(p_, k, Eigen::Matrix<double, 3, 6>(p_.bottomRows<3>()), s);
+  Eigen::Matrix<double, kN, 3> k = p_.middleCols<3>(3).lazyProduct(s.inverse());
+  if (!cfg_.gyro_scale_estimation) k.bottomRows<3>().setZero();
+  joseph<3>(p_, k, Eigen::Matrix<double, 3, kN>(p_.middleRows<3>(3)), s);
   dx_ += k * y;
 }
 
-void MekfFilter::inject(const Vec6& dx) {
-  // Error injection: q <- exp(e) q, b <- b + db. Everything accumulated in NED with the old
+void MekfFilter::inject(const Vec& dx) {
+  // Error injection: q <- exp(e) q, b <- b + db, k <- k + dk. Everything accumulated in NED with
+  // the old
   // attitude (the accelerometer low-pass, the lag model) is rotated by the same correction.
   const Eigen::Quaterniond dq = quat_exp(dx.head<3>());
   q_ = (dq * q_).normalized();
@@ -467,11 +529,18 @@ void MekfFilter::inject(const Vec6& dx) {
   rotate_state(r, acc_lp_n_);
   phi_ = r * phi_;
   phib_ = r * phib_;
+  phis_ = r * phis_;
+  phisk_ = r * phisk_;
   rotate_state(r, phi_lp_);
   rotate_state(r, phib_lp_);
+  rotate_state(r, phis_lp_);
+  rotate_state(r, phisk_lp_);
   // No working gyro has a bias beyond five times the initial uncertainty.
   const double clip = 5.0 * cfg_.gyro_bias_init_std_radps;
-  bias_ = (bias_ + dx.tail<3>()).cwiseMax(-clip).cwiseMin(clip);
+  bias_ = (bias_ + dx.segment<3>(3)).cwiseMax(-clip).cwiseMin(clip);
+  // Nor a scale error beyond five times its initial uncertainty.
+  const double sclip = 5.0 * cfg_.gyro_scale_init_std;
+  scale_ = (scale_ + dx.tail<3>()).cwiseMax(-sclip).cwiseMin(sclip);
 }
 
 void MekfFilter::publish() {

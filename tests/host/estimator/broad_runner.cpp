@@ -60,9 +60,8 @@ using Trials = std::vector<sim::BroadTrial>;
 /// time, with the smoother's per-direction configuration), for studying the smoother.
 constexpr const char* kBackward = "mekf-back";
 
-std::vector<Estimate> backward_estimates(FilterConfig cfg, const sim::BroadTrial& t) {
-  cfg.mag_heading_std_rad = cfg.smooth_mag_heading_std_rad;
-  MekfFilter f(cfg);
+std::vector<Estimate> backward_estimates(const FilterConfig& cfg, const sim::BroadTrial& t) {
+  MekfFilter f(MekfSmoother::direction_config(cfg));
   const std::size_t n = t.samples.size();
   std::vector<Estimate> out(n);
   for (std::size_t k = n; k-- > 0;) {

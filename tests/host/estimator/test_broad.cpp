@@ -1,6 +1,6 @@
 // Real data: the ten BROAD trials (../shared/data/broad). Requires the data; skipped without it.
 //  - the default filter beats VQF's published total, heading and inclination figures (mean
-//    RMSE);
+//    RMSE), and stays within 10 % of its own;
 //  - the paper's filter within 10 % of its measured per-trial and mean RMSE;
 //  - a replay of trial 01 against the committed change-indication file
 //    tests/host/estimator/data/broad01_mekf.csv (regenerate: AHRS_UPDATE_GOLDEN=1).
@@ -36,8 +36,12 @@ TEST(Broad, GivenTenTrials_ThenDefaultFilterBeatsVqf) {
   std::printf("  %-44s %6.2f %6.2f %6.2f\n", "mean (VQF: 3.03 2.89 0.76)", t / n, h / n, i / n);
   EXPECT_LT(t / n, 3.03);
   EXPECT_LT(h / n, 2.89);
-  // VQF's inclination is 0.76; this filter measures 0.758 (docs/estimator.md).
   EXPECT_LT(i / n, 0.76);
+  // And within 10 % of what it measures (docs/evaluation.md: 1.479 / 1.295 / 0.670 with the
+  // scale state), so that a change that spoils the whole fails here and not only on trial 01.
+  EXPECT_LT(t / n, 1.10 * 1.479);
+  EXPECT_LT(h / n, 1.10 * 1.295);
+  EXPECT_LT(i / n, 1.10 * 0.670);
 }
 
 // The paper's filter (the reproduction, not the default) is bounded on its own figures, so that

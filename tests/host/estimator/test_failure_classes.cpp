@@ -5,6 +5,7 @@
 
 #include <vector>
 
+#include "ahrs/est/mekf_filter.hpp"
 #include "sensor_sim.hpp"
 
 using namespace ahrs::est;
@@ -81,6 +82,47 @@ TEST(FastRotation, GivenBurstsTo1500DegPerSecondAndScaleError_ThenHeadingBackWit
       EXPECT_GT(std::max({at_15s[0], at_15s[1], at_15s[2]}), 5.0 * kDeg);
     }
   }
+}
+
+TEST(GyroScale, GivenAScaleErrorWhileTurning_ThenTheScaleStateLearnsItAndTheHeadingHolds) {
+  // GIVEN a gyro whose z axis reads 0.4 % high and a level sensor that turns about it in bursts
+  // to 180 deg/s (450 deg each, 5 s) with 5 s rests between, for three minutes: 8100 deg, which
+  // the scale error alone turns into 32 deg of heading. (At a constant rate a scale error looks
+  // like a bias; the rests pin the bias.)
+  const double peak = 180 * kDeg;
+  const Trajectory traj = [=](double t) {
+    const double cycle = std::floor(t / 10.0), tau = std::min(t - 10.0 * cycle, 5.0);
+    const double per_burst = peak * 2.5;  // the integral of peak sin^2(pi tau / 5) over 5 s
+    const double yaw =
+        cycle * per_burst + peak * (tau / 2 - 5.0 / (4 * kPi) * std::sin(2 * kPi * tau / 5.0));
+    return Truth{quat_from_euler_zyx({0, 0, yaw}), Eigen::Vector3d::Zero()};
+  };
+  double max_head[2] = {0, 0};
+  double learned_z = 0;
+  for (const bool with_scale : {true, false}) {
+    SimConfig sc;
+    sc.gyro_scale_error = Eigen::Vector3d(0, 0, 0.004);
+    SensorSim sim(sc);
+    FilterConfig cfg;
+    cfg.gyro_scale_estimation = with_scale;
+    MekfFilter f(cfg);
+    const int n = static_cast<int>(180.0 / sim.dt());
+    for (int i = 0; i <= n; ++i) {
+      const double t = i * sim.dt();
+      const Estimate& e = f.update(sim.sample(traj, t));
+      if (t > 60.0) {
+        max_head[with_scale ? 0 : 1] =
+            std::max(max_head[with_scale ? 0 : 1], heading_error(e, traj(t).q_nb));
+      }
+    }
+    if (with_scale) learned_z = f.gyro_scale_correction().z();
+  }
+  std::printf("scale learned %.5f (true %.5f); heading after 60 s: %.2f deg, %.2f deg without\n",
+              learned_z, 0.004 / 1.004, max_head[0] / kDeg, max_head[1] / kDeg);
+  // THEN the state learns the correction (rate = (1 - k) gyro, so k = 0.004 / 1.004) and the
+  // heading holds better than with the rate-proportional noise alone
+  EXPECT_NEAR(learned_z, 0.004 / 1.004, 0.0005);
+  EXPECT_LT(max_head[0], 0.5 * max_head[1]);
 }
 
 TEST(CarriedMagnet, GivenMagnetOnTheSensorFor60sWhileTurning_ThenHeadingErrorStaysBelow3Deg) {

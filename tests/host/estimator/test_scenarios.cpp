@@ -132,10 +132,9 @@ TEST(GyroBias, GivenBiasStep_ThenMekfEstimatesItAndPaperKeepsRollPitch) {
     const RunStats r = run(f, sim, traj, 180.0, 120.0);
     EXPECT_LT((r.last.gyro_bias_radps - step).norm(), 0.1 * kDeg)
         << r.last.gyro_bias_radps.transpose() / kDeg;
-    // Heading 2.3 deg at worst: the field in motion is trusted less (mag_heading_std_rad 1.7 rad,
-    // chosen 2-fold on BROAD, where the field differs from place to place) than in this clean
-    // simulation, so the transient of the vertical bias step decays more slowly (1.5 deg with
-    // the former 0.8 rad).
+    // The field in motion is trusted less (mag_heading_std_rad, chosen 2-fold on BROAD, where the
+    // field differs from place to place) than in this clean simulation, so the transient of the
+    // vertical bias step decays slowly (2.3 deg at worst with 1.7 rad; 1.5 deg with 0.8 rad).
     EXPECT_LT(r.max_err_rad, 2.5 * kDeg);
   }
   {

@@ -186,7 +186,10 @@ struct Bound {
   double total, heading, inclination;
 };
 constexpr Bound kTrial01Bounds[] = {
-    {"mekf", 0.97, 0.67, 0.70},         // measured 0.78 / 0.54 / 0.56
+    // measured 1.06 / 0.92 / 0.53 with the gyro scale state (0.78 / 0.54 / 0.56 before: on trial
+    // 01 the gyro's drift in motion and the field's error there happened to cancel, which the
+    // scale state undoes while the ten-trial mean improves; docs/evaluation.md)
+    {"mekf", 1.33, 1.15, 0.66},
     {"mekf-smooth", 1.93, 1.86, 0.52},  // measured 1.54 / 1.48 / 0.41
     {"paper", 4.3, 4.15, 1.1},          // measured 3.41 / 3.30 / 0.85
 };

@@ -53,7 +53,11 @@ inline constexpr std::array kFilterParams = {
                 .help = "paper: |cos(pitch)| below this drops the roll and yaw rows"},
     // ---- mekf
     FilterParam{.key = "gyro_scale_noise", .number = &FilterConfig::gyro_scale_noise, .lo = 0, .hi = 1, .unit = "1/sqrt(s)",
-                .help = "mekf: gyro scale/misalignment error as process noise (relative)"},
+                .help = "mekf: rate-proportional gyro error the scale state leaves (misalignment), as process noise (relative)"},
+    FilterParam{.key = "gyro_scale_init_std", .number = &FilterConfig::gyro_scale_init_std, .lo = 0, .hi = 0.5,
+                .help = "mekf: initial uncertainty of the gyro scale correction (1 sigma, relative)"},
+    FilterParam{.key = "gyro_scale_rw_rthz", .number = &FilterConfig::gyro_scale_rw_rthz, .lo = 0, .hi = 1, .unit = "1/sqrt(s)",
+                .help = "mekf: random walk of the gyro scale correction"},
     FilterParam{.key = "gyro_bias_rw_radps2_rthz", .number = &FilterConfig::gyro_bias_rw_radps2_rthz, .lo = 0, .hi = 1, .unit = "rad/s^2/sqrt(Hz)",
                 .help = "mekf: gyro bias random walk"},
     FilterParam{.key = "gyro_bias_init_std_radps", .number = &FilterConfig::gyro_bias_init_std_radps, .lo = 0, .hi = 10, .unit = "rad/s",
@@ -68,6 +72,10 @@ inline constexpr std::array kFilterParams = {
                 .help = "mekf: heading noise of the magnetometer per update at rest"},
     FilterParam{.key = "smooth_mag_heading_std_rad", .number = &FilterConfig::smooth_mag_heading_std_rad, .lo = 1e-9, .hi = 100, .unit = "rad",
                 .help = "mekf-smooth: mag_heading_std_rad of each direction of the offline smoother"},
+    FilterParam{.key = "smooth_mag_heading_rest_std_rad", .number = &FilterConfig::smooth_mag_heading_rest_std_rad, .lo = 1e-9, .hi = 100, .unit = "rad",
+                .help = "mekf-smooth: mag_heading_rest_std_rad of each direction of the offline smoother"},
+    FilterParam{.key = "smooth_gyro_scale_noise", .number = &FilterConfig::smooth_gyro_scale_noise, .lo = 0, .hi = 1, .unit = "1/sqrt(s)",
+                .help = "mekf-smooth: gyro_scale_noise of each direction of the offline smoother"},
     FilterParam{.key = "mag_delay_tau_s", .number = &FilterConfig::mag_delay_tau_s, .lo = 1e-3, .hi = 1e6, .unit = "s",
                 .help = "mekf: memory of the magnetometer-delay fit"},
     FilterParam{.key = "accel_reject_mps2", .number = &FilterConfig::accel_reject_mps2, .lo = 0, .hi = 100, .unit = "m/s^2",
@@ -112,6 +120,10 @@ inline constexpr std::array kFilterParams = {
                 .help = "mekf: measure the gyro white noise at rest (gyro_noise_radps_rthz until then)"},
     FilterParam{.key = "mag_delay_learning", .flag = &FilterConfig::mag_delay_learning,
                 .help = "mekf: learn the magnetometer's delay behind the gyro in motion"},
+    FilterParam{.key = "gyro_scale_estimation", .flag = &FilterConfig::gyro_scale_estimation,
+                .help = "mekf: learn a scale correction per gyro axis (a state of the filter)"},
+    FilterParam{.key = "smooth_gyro_scale_estimation", .flag = &FilterConfig::smooth_gyro_scale_estimation,
+                .help = "mekf-smooth: gyro_scale_estimation of each direction of the offline smoother"},
 };
 // clang-format on
 

@@ -39,10 +39,14 @@ class MekfFilter {
   [[nodiscard]] const Counters& counters() const { return counters_; }
   [[nodiscard]] const FilterConfig& config() const { return cfg_; }
 
-  using Mat6 = Eigen::Matrix<double, 6, 6>;
-  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  /// Error state: attitude (NED rotation vector), gyro bias, gyro scale correction.
+  static constexpr int kStates = 9;
+  using Mat = Eigen::Matrix<double, kStates, kStates>;
+  using Vec = Eigen::Matrix<double, kStates, 1>;
   /// Full 6x6 error covariance: rows/cols 0-2 attitude (NED rotation vector, rad), 3-5 bias.
-  [[nodiscard]] const Mat6& covariance() const { return p_; }
+  [[nodiscard]] const Mat& covariance() const { return p_; }
+  /// The learned gyro scale correction k per body axis: rate = (1 - k) (gyro - bias).
+  [[nodiscard]] const Eigen::Vector3d& gyro_scale_correction() const { return scale_; }
   /// Gyro white-noise density in use, rad/s/sqrt(Hz): measured at rest once a rest was seen,
   /// FilterConfig::gyro_noise_radps_rthz before.
   [[nodiscard]] double gyro_noise_radps_rthz() const;
@@ -63,10 +67,10 @@ class MekfFilter {
   void learn_mag_delay(const Eigen::Vector3d& a, const Eigen::Vector3d& u, double t);
   void update_rest();
   void soft_gate(double d2, double& r_scale);
-  void inject(const Vec6& dx);
+  void inject(const Vec& dx);
   void reset_window();
   void publish();
-  bool state_finite() const;
+  bool state_finite(bool after_update) const;
 
   FilterConfig cfg_;
   SampleGate gate_;
@@ -74,11 +78,13 @@ class MekfFilter {
   Counters counters_;
   Eigen::Quaterniond q_ = Eigen::Quaterniond::Identity();  // body -> NED
   Eigen::Vector3d bias_ = Eigen::Vector3d::Zero();         // gyro bias, body, rad/s
-  Mat6 p_ = Mat6::Zero();                                  // error covariance
+  Eigen::Vector3d scale_ = Eigen::Vector3d::Zero();        // gyro scale correction k, body
+  Mat p_ = Mat::Zero();                                    // error covariance
   // Error-state correction accumulated over the sequential updates of one window, injected once.
-  Vec6 dx_ = Vec6::Zero();
+  Vec dx_ = Vec::Zero();
   // Accumulators over the current update window (reset after each measurement update).
   Eigen::Matrix3d sum_c_dt_ = Eigen::Matrix3d::Zero();   // sum of C_nb dt (bias -> attitude)
+  Eigen::Matrix3d sum_cw_dt_ = Eigen::Matrix3d::Zero();  // sum of C_nb diag(w) dt (scale -> att.)
   Eigen::Vector3d sum_w2_dt_ = Eigen::Vector3d::Zero();  // sum of w_b^2 dt per body axis
   Eigen::Vector3d sum_m_n_ = Eigen::Vector3d::Zero();    // sum of C_nb m_b
   Eigen::Vector3d sum_u_n_ = Eigen::Vector3d::Zero();    // sum of C_nb (w x m_b)
@@ -94,10 +100,16 @@ class MekfFilter {
                                                  Eigen::Vector3d::Zero()};
   Eigen::Matrix3d phi_ = Eigen::Matrix3d::Zero();
   Eigen::Vector3d phib_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d phis_ = Eigen::Matrix3d::Zero();   // integral of C diag(w) dt
+  Eigen::Vector3d phisk_ = Eigen::Vector3d::Zero();  // integral of C diag(w) k_hat dt
   Butterworth2::State<Eigen::Matrix3d> phi_lp_{Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(),
                                                Eigen::Matrix3d::Zero()};
   Butterworth2::State<Eigen::Vector3d> phib_lp_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
                                                 Eigen::Vector3d::Zero()};
+  Butterworth2::State<Eigen::Matrix3d> phis_lp_{Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(),
+                                                Eigen::Matrix3d::Zero()};
+  Butterworth2::State<Eigen::Vector3d> phisk_lp_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+                                                 Eigen::Vector3d::Zero()};
   // Rest detection (body frame low-pass of gyro and accelerometer).
   Eigen::Vector3d gyro_lp_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d acc_lp_ = Eigen::Vector3d::Zero();

@@ -36,6 +36,8 @@ class MekfSmoother {
   static constexpr std::string_view kName = "mekf-smooth";
 
   explicit MekfSmoother(const FilterConfig& cfg = {});
+  /// The configuration of each direction's causal mekf, from the smoother's.
+  [[nodiscard]] static FilterConfig direction_config(FilterConfig cfg);
 
   /// Forward pass for one sample: the causal mekf's estimate after it (as MekfFilter::update).
   const Estimate& add(const ImuSample& s);

@@ -107,20 +107,29 @@ struct FilterConfig {
   // ---- default filter ("mekf"); docs/estimator.md says how each default was chosen
   bool gyro_noise_learning = true;  ///< measure the gyro white noise at rest (gyro_noise_radps_rthz
                                     ///< is the value until 300 rest samples were seen)
-  double gyro_scale_noise = 0.012;  ///< gyro error proportional to the rate (scale factor,
-                                    ///< misalignment) as process noise, relative, per sqrt(s):
-                                    ///< the attitude variance grows by C diag(s^2 w^2 dt) C^T
+  /// Gyro error proportional to the rate that the scale state leaves (misalignment) as process
+  /// noise, relative, per sqrt(s): the attitude variance grows by C diag(s^2 w^2 dt) C^T.
+  double gyro_scale_noise = 0.0015;
+  bool gyro_scale_estimation = true;       ///< learn a scale correction per gyro axis (a state)
+  double gyro_scale_init_std = 0.0014;     ///< its initial uncertainty (1 sigma), relative
+  double gyro_scale_rw_rthz = 1.7e-4;      ///< its random walk, relative per sqrt(s)
   double gyro_bias_rw_radps2_rthz = 5e-6;  ///< bias random walk, rad/s^2/sqrt(Hz)
   double gyro_bias_init_std_radps = 0.02;  ///< initial bias uncertainty (1 sigma), rad/s
   double accel_std_mps2 = 0.0707;  ///< noise of the low-passed NED specific force per update,
                                    ///< m/s^2
   double accel_lp_tau_s = 2.2;  ///< time constant of the NED-frame accelerometer low-pass, s (the
                                 ///< mean of a bounded motion's acceleration is zero)
-  double mag_heading_std_rad = 1.7;  ///< heading noise of the magnetometer per update in motion,
-                                     ///< rad (place-to-place field errors included)
-  double mag_heading_rest_std_rad = 0.28;   ///< the same at rest, rad
-  double smooth_mag_heading_std_rad = 6.4;  ///< mag_heading_std_rad of each direction of the
-                                            ///< offline smoother (`mekf-smooth`), rad
+  /// Heading noise of the magnetometer per update in motion, rad (place-to-place field errors
+  /// included), and the same at rest.
+  double mag_heading_std_rad = 0.675;
+  double mag_heading_rest_std_rad = 0.4;
+  /// The offline smoother's (`mekf-smooth`) mag_heading_std_rad, mag_heading_rest_std_rad,
+  /// gyro_scale_noise and gyro_scale_estimation for each of its directions, which by default have
+  /// no scale state (with it the backward pass is worse; docs/evaluation.md).
+  double smooth_mag_heading_std_rad = 6.4;
+  double smooth_mag_heading_rest_std_rad = 0.28;
+  double smooth_gyro_scale_noise = 0.012;
+  bool smooth_gyro_scale_estimation = false;  ///< the scale state in the smoother's directions
   bool mag_delay_learning = true;      ///< learn the magnetometer's delay behind the gyro in motion
   double mag_delay_tau_s = 300.0;      ///< memory of the magnetometer-delay fit, s
   double accel_reject_mps2 = 2.0;      ///< | |f| - g | above this: accelerometer not used
