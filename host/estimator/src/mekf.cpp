@@ -14,7 +14,8 @@
 // turned about each axis (BROAD's slow rotation turns 3800 deg about the vertical), which neither
 // the bias nor white noise describes; the field and the accelerometer observe it through e.
 // Process noise n: white noise (density measured at rest) and an error proportional to the rate
-// (scale factor, misalignment: relative density gyro_scale_noise), C diag(w^2) C^T dt.
+// that the scale state leaves (misalignment: relative density gyro_scale_noise),
+// C diag(w^2) C^T dt; the scale's random walk n_k (gyro_scale_rw_rthz).
 // Measurements, once per window, expressed in NED with the current q_hat:
 //   accelerometer: a = LP(C f), the NED specific force low-passed (2nd-order Butterworth, time
 //                  constant tau): the mean acceleration of a bounded motion is zero, so a is
@@ -479,7 +480,7 @@ void MekfFilter::update_mag(const Eigen::Vector3d& m_n, double t) {
   // Heading update: measured azimuth of the horizontal field vs. the declination. A tilt error
   // moves the horizontal field too, by tan(dip) (2.6-2.9 on BROAD) times the tilt about the
   // field's horizontal direction: with m = C_hat m_true = m_true - e x m_true the azimuth's error
-  // is -e_z + Z (m_x e_x + m_y e_y) / H^2, so H = [-Z m_x / H^2, -Z m_y / H^2, 1, 0, 0, 0]. The
+  // is -e_z + Z (m_x e_x + m_y e_y) / H^2, so H = [-Z m_x / H^2, -Z m_y / H^2, 1, 0 ... 0]. The
   // tilt's uncertainty thus enters S, and the accelerometer's tilt correction of this window
   // enters the innovation (y - H dx).
   Eigen::Matrix<double, 1, kN> h = Eigen::Matrix<double, 1, kN>::Zero();
@@ -521,8 +522,8 @@ void MekfFilter::update_rest() {
 
 void MekfFilter::inject(const Vec& dx) {
   // Error injection: q <- exp(e) q, b <- b + db, k <- k + dk. Everything accumulated in NED with
-  // the old
-  // attitude (the accelerometer low-pass, the lag model) is rotated by the same correction.
+  // the old attitude (the accelerometer low-pass, the lag models) is rotated by the same
+  // correction.
   const Eigen::Quaterniond dq = quat_exp(dx.head<3>());
   q_ = (dq * q_).normalized();
   const Eigen::Matrix3d r = dq.toRotationMatrix();

@@ -43,7 +43,8 @@ class MekfFilter {
   static constexpr int kStates = 9;
   using Mat = Eigen::Matrix<double, kStates, kStates>;
   using Vec = Eigen::Matrix<double, kStates, 1>;
-  /// Full 6x6 error covariance: rows/cols 0-2 attitude (NED rotation vector, rad), 3-5 bias.
+  /// Full 9x9 error covariance: rows/cols 0-2 attitude (NED rotation vector, rad), 3-5 bias
+  /// (rad/s), 6-8 scale correction (relative).
   [[nodiscard]] const Mat& covariance() const { return p_; }
   /// The learned gyro scale correction k per body axis: rate = (1 - k) (gyro - bias).
   [[nodiscard]] const Eigen::Vector3d& gyro_scale_correction() const { return scale_; }
@@ -84,7 +85,7 @@ class MekfFilter {
   Vec dx_ = Vec::Zero();
   // Accumulators over the current update window (reset after each measurement update).
   Eigen::Matrix3d sum_c_dt_ = Eigen::Matrix3d::Zero();   // sum of C_nb dt (bias -> attitude)
-  Eigen::Matrix3d sum_cw_dt_ = Eigen::Matrix3d::Zero();  // sum of C_nb diag(w) dt (scale -> att.)
+  Eigen::Matrix3d sum_cw_dt_ = Eigen::Matrix3d::Zero();  // sum of C_nb diag(u) dt (scale -> att.)
   Eigen::Vector3d sum_w2_dt_ = Eigen::Vector3d::Zero();  // sum of w_b^2 dt per body axis
   Eigen::Vector3d sum_m_n_ = Eigen::Vector3d::Zero();    // sum of C_nb m_b
   Eigen::Vector3d sum_u_n_ = Eigen::Vector3d::Zero();    // sum of C_nb (w x m_b)
@@ -100,8 +101,8 @@ class MekfFilter {
                                                  Eigen::Vector3d::Zero()};
   Eigen::Matrix3d phi_ = Eigen::Matrix3d::Zero();
   Eigen::Vector3d phib_ = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d phis_ = Eigen::Matrix3d::Zero();   // integral of C diag(w) dt
-  Eigen::Vector3d phisk_ = Eigen::Vector3d::Zero();  // integral of C diag(w) k_hat dt
+  Eigen::Matrix3d phis_ = Eigen::Matrix3d::Zero();   // integral of C diag(u) dt
+  Eigen::Vector3d phisk_ = Eigen::Vector3d::Zero();  // integral of C diag(u) k_hat dt
   Butterworth2::State<Eigen::Matrix3d> phi_lp_{Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero(),
                                                Eigen::Matrix3d::Zero()};
   Butterworth2::State<Eigen::Vector3d> phib_lp_{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
