@@ -14,7 +14,6 @@
 
 #include "ahrs/est/filters.hpp"
 #include "ahrs/est/frames.hpp"
-#include "ahrs/est/mekf_smoother.hpp"
 
 namespace ahrs::est::sim {
 
@@ -149,17 +148,6 @@ inline BroadErrors broad_errors(const std::vector<Eigen::Quaterniond>& est_enu,
     e.inclination_deg = std::sqrt(si / n) * k;
   }
   return e;
-}
-
-/// Runs the offline smoother over a trial and returns BROAD's errors.
-inline BroadErrors run_broad_smoother(const FilterConfig& cfg, const BroadTrial& t) {
-  MekfSmoother sm(cfg);
-  for (const auto& s : t.samples) sm.add(s);
-  sm.smooth();
-  std::vector<Eigen::Quaterniond> out;
-  out.reserve(t.samples.size());
-  for (std::size_t i = 0; i < sm.size(); ++i) out.push_back(ned_to_enu(sm.estimate(i).q_nb));
-  return broad_errors(out, t);
 }
 
 /// Runs a filter over a trial and returns BROAD's errors.

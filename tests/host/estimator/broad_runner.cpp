@@ -18,6 +18,8 @@
 #include <vector>
 
 #include "ahrs/est/filter_params.hpp"
+#include "ahrs/est/mekf_filter.hpp"
+#include "ahrs/est/mekf_smoother.hpp"
 #include "broad_data.hpp"
 
 using namespace ahrs::est;
@@ -73,12 +75,6 @@ std::vector<Estimate> backward_estimates(const FilterConfig& cfg, const sim::Bro
   return out;
 }
 
-sim::BroadErrors run_backward(const FilterConfig& cfg, const sim::BroadTrial& t) {
-  std::vector<Eigen::Quaterniond> out;
-  for (const Estimate& e : backward_estimates(cfg, t)) out.push_back(ned_to_enu(e.q_nb));
-  return sim::broad_errors(out, t);
-}
-
 /// Every sample's estimate of `filter` on `t` (empty for an unknown filter).
 std::vector<Estimate> estimates(const std::string& filter, const FilterConfig& cfg,
                                 const sim::BroadTrial& t) {
@@ -97,22 +93,17 @@ std::vector<Estimate> estimates(const std::string& filter, const FilterConfig& c
   return out;
 }
 
-/// Errors of `filter` with `cfg` on every trial (nullopt-like: rows = 0 for an unknown filter).
+/// Errors of `filter` with `cfg` on every trial (empty for an unknown filter).
 std::vector<sim::BroadErrors> score(const std::string& filter, const FilterConfig& cfg,
                                     const Trials& trials) {
   std::vector<sim::BroadErrors> out;
   for (const auto& t : trials) {
-    if (filter == MekfSmoother::kName) {
-      out.push_back(sim::run_broad_smoother(cfg, t));
-      continue;
-    }
-    if (filter == kBackward) {
-      out.push_back(run_backward(cfg, t));
-      continue;
-    }
-    auto f = AnyFilter::make(filter, cfg);
-    if (!f) return {};
-    out.push_back(sim::run_broad(*f, t));
+    const std::vector<Estimate> est = estimates(filter, cfg, t);
+    if (est.empty()) return {};
+    std::vector<Eigen::Quaterniond> enu;
+    enu.reserve(est.size());
+    for (const Estimate& e : est) enu.push_back(ned_to_enu(e.q_nb));
+    out.push_back(sim::broad_errors(enu, t));
   }
   return out;
 }
