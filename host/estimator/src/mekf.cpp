@@ -11,7 +11,7 @@
 // [I  -sum(C dt)  -sum(C diag(u) dt); 0 I 0; 0 0 I] exactly, so the covariance is propagated once
 // per update window (update_period_s) with the accumulated sums: the per-sample cost is the
 // quaternion step and a few sums. A scale error turns the heading by the scale times the angle
-// turned about each axis (BROAD's slow rotation turns 3800 deg about the vertical), which neither
+// turned about each axis (BROAD's slow rotation turns 3830 deg about the vertical), which neither
 // the bias nor white noise describes; the field and the accelerometer observe it through e.
 // Process noise n: white noise (density measured at rest) and an error proportional to the rate
 // that the scale state leaves (misalignment: relative density gyro_scale_noise),
