@@ -81,15 +81,18 @@ ahrs_add_script_test(e2e_board_control_can
   COMMAND ${AHRS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_board_control.py ${_e2e_bins}
           --can vcan0
   LABELS can TIMEOUT 180)
-# Fast rotation with rest breaks and a gyro scale error (a held-out failure class of the default
-# filter, issue 9) from the simulated board's firmware through `ahrs replay`: heading back within
-# 1 deg 15 s into each rest, and `gyro` alone must fail it. The script's other two scenarios,
-# carried-magnet and tapping, do not pass yet on the board chain (docs/evaluation.md, open
-# items) and are not registered.
-ahrs_add_script_test(e2e_sim_fast_rotation
-  COMMAND ${AHRS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_failure_classes.py ${_e2e_bins}
-          --scenario fast-rotation
-  LABELS integration TIMEOUT 300)
+# The held-out failure classes of the default filter (issue 9) from the simulated board's
+# firmware through `ahrs replay` at 200 Hz, each with a filter that must fail it (about 1 s each):
+# fast rotation with rest breaks and a gyro scale error (heading back within 1 deg 15 s into
+# each rest; `gyro` alone fails), a magnet carried for 60 s while turning (heading within 3 deg;
+# `paper` and `mekf` without its azimuth check fail), taps (tilt 1.5, heading 2 deg).
+foreach(_scenario fast-rotation carried-magnet tapping)
+  string(REPLACE "-" "_" _name "${_scenario}")
+  ahrs_add_script_test(e2e_sim_${_name}
+    COMMAND ${AHRS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_sim_failure_classes.py ${_e2e_bins}
+            --scenario ${_scenario}
+    LABELS integration TIMEOUT 300)
+endforeach()
 # A level turn for 20 min at 100 Hz (the soak's scenario: gyro bias random walk, no rest):
 # heading RMSE <= 1.5 deg, largest error <= 3 deg; with BROAD's bias walk it must fail
 # (the 1 h soak's CAN leg found the drift). About 15 s.

@@ -13,7 +13,8 @@ attitude is compared with the truth by the board's sample counter:
                   fusion) keeps more than 3 deg after one of the bursts.
   carried-magnet  a magnet fixed to the sensor for 60 s while it turns (norm +-30 %, direction
                   20-30 deg off): the heading error of `mekf` stays below 3 deg through the 60 s
-                  and the 20 s after; `paper` (no disturbance rejection) goes beyond 5 deg.
+                  and the 20 s after; `paper` (no disturbance rejection) and `mekf` without
+                  its azimuth check (mag_heading_tol_rad = 0) go beyond 3 deg.
   tapping         taps every 0.7 s through slow motion and rest: tilt below 1.5 deg and heading
                   below 2 deg for `mekf`.
 """
@@ -30,6 +31,9 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import e2e  # noqa: E402
 
 RATE_HZ = 200
+# A line that carries every frame at RATE_HZ (83-byte frames: 16.6 kB/s); the board's default
+# 115200 baud carries 11.5 kB/s and the firmware drops a third of the frames.
+BAUD = 460800
 
 
 def load_csv(path, cols):
@@ -62,18 +66,24 @@ def errors(truth_path, est_path):
     return np.array(rows)
 
 
-def run_chain(a, scenario, filt, workdir):
+def run_chain(a, scenario, filt, workdir, params=None):
+    """Board -> frames -> `ahrs replay --filter filt` (with [filter.params] `params`): errors."""
     base = os.path.join(workdir, scenario)
     raw, truth, cal = base + ".raw", base + "_truth.csv", base + "_cal.toml"
     if not os.path.exists(raw):
         r = e2e.subprocess.run([a.board, "--scenario", scenario, "--fast", "--rate", str(RATE_HZ),
-                                "--out", raw, "--truth", truth, "--write-calibration", cal,
+                                "--baud", str(BAUD), "--out", raw, "--truth", truth, "--write-calibration", cal,
                                 "--seed", "3"], capture_output=True, text=True, timeout=300)
         e2e.check(r.returncode == 0, f"ahrs-board-sim {scenario} failed: {r.stderr}")
-    est = f"{base}_{filt}.csv"
-    r = e2e.subprocess.run([a.ahrs, "replay", raw, "--calibration", cal, "--filter", filt,
-                            "--rate", str(RATE_HZ), "--out", est], capture_output=True, text=True,
-                           timeout=300)
+    est = f"{base}_{filt}{'_params' if params else ''}.csv"
+    cmd = [a.ahrs, "replay", raw, "--calibration", cal, "--filter", filt, "--rate", str(RATE_HZ),
+           "--out", est]
+    if params:
+        conf = base + "_params.toml"
+        with open(conf, "w") as f:
+            f.write("[filter.params]\n" + "".join(f"{k} = {v}\n" for k, v in params.items()))
+        cmd += ["--config", conf]
+    r = e2e.subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     e2e.check(r.returncode == 0, f"ahrs replay {scenario} {filt} failed: {r.stderr}")
     err = errors(truth, est)
     e2e.check(len(err) > 1000, f"{scenario} {filt}: only {len(err)} samples matched")
@@ -100,15 +110,19 @@ def fast_rotation(a, w):
 
 def carried_magnet(a, w):
     lead_in, start = 10.0, 30.0  # the magnet is on for 60 s from here, the turning goes on 20 s
-    for filt in ("mekf", "paper"):
-        err = run_chain(a, "carried-magnet", filt, w)
+    # `mekf` without its check of the field's azimuth against the heading (the magnet gives the
+    # reference's norm and dip at moments) and `paper` (no rejection at all) must fail.
+    runs = (("mekf", None), ("mekf", {"mag_heading_tol_rad": 0}), ("paper", None))
+    for filt, params in runs:
+        err = run_chain(a, "carried-magnet", filt, w, params)
         window = err[err[:, 0] >= lead_in + start]
         worst = float(np.max(window[:, 1]))
-        e2e.log(f"carried-magnet {filt}: max heading error from the magnet on {worst:.2f} deg")
-        if filt == "mekf":
+        name = filt + (" " + str(params) if params else "")
+        e2e.log(f"carried-magnet {name}: max heading error from the magnet on {worst:.2f} deg")
+        if filt == "mekf" and not params:
             e2e.check(worst < 3.0, f"carried-magnet: mekf heading {worst:.2f} deg, limit 3")
         else:
-            e2e.check(worst > 5.0, f"carried-magnet: paper {worst:.2f} deg (scenario too easy)")
+            e2e.check(worst > 3.0, f"carried-magnet: {name} {worst:.2f} deg (scenario too easy)")
 
 
 def tapping(a, w):

@@ -145,6 +145,7 @@ void MekfFilter::initialise_mag_reference(const ImuSample& s, bool use_mag) {
   mag_cand_norm_ = mag_ref_norm_;
   mag_cand_dip_rad_ = mag_ref_dip_rad_;
   mag_cand_turn_rad_ = 0.0;
+  mag_cand_yaw_rad_ = 0.0;
   mag_reject_time_s_ = 0.0;
   mag_clean_time_s_ = 0.0;
 }
@@ -417,7 +418,8 @@ void MekfFilter::update_accel() {
   dx_ += k * y;
 }
 
-bool MekfFilter::mag_consistent(double norm, double dip, double t) {
+bool MekfFilter::mag_consistent(double norm, double dip, double yaw_innov, double yaw_std,
+                                double t) {
   if (!mag_ref_valid_) {
     mag_ref_norm_ = norm;
     mag_ref_dip_rad_ = dip;
@@ -431,26 +433,36 @@ bool MekfFilter::mag_consistent(double norm, double dip, double t) {
     return std::abs(norm - ref_norm) < cfg_.mag_norm_tol * ref_norm &&
            std::abs(dip - ref_dip) < cfg_.mag_dip_tol_rad;
   };
-  if (starting || near(mag_ref_norm_, mag_ref_dip_rad_)) {
+  // The field's azimuth must also agree with the heading the gyro carried: a magnet on the sensor
+  // can give the reference's norm and dip at moments while pointing tens of degrees off.
+  const double tol = cfg_.mag_heading_tol_rad;
+  const bool heading_ok = !(tol > 0.0) || std::abs(yaw_innov) < tol + 3.0 * yaw_std;
+  if (starting || (near(mag_ref_norm_, mag_ref_dip_rad_) && heading_ok)) {
     mag_ref_norm_ += a * (norm - mag_ref_norm_);
     mag_ref_dip_rad_ += a * (dip - mag_ref_dip_rad_);
     mag_clean_time_s_ += t;
     mag_cand_norm_ = norm;
     mag_cand_dip_rad_ = dip;
+    mag_cand_yaw_rad_ = yaw_innov;
     mag_cand_turn_rad_ = 0.0;
     return starting || mag_clean_time_s_ >= cfg_.mag_min_clean_s;
   }
   mag_clean_time_s_ = 0.0;
   // Disturbed. Candidate for a new reference: a field that stays consistent while the sensor
   // turns. A field carried by the sensor (a magnet on it) turns with it in NED, so it cannot stay
-  // consistent through a turn; at rest every field looks steady, so rest earns no credit.
-  if (near(mag_cand_norm_, mag_cand_dip_rad_)) {
+  // consistent through a turn; at rest every field looks steady, so rest earns no credit. A new
+  // place's field keeps its azimuth's offset from the gyro's heading as the sensor turns, a
+  // carried one does not.
+  const double dyaw = wrap_pi(yaw_innov - mag_cand_yaw_rad_);
+  if (near(mag_cand_norm_, mag_cand_dip_rad_) && (!(tol > 0.0) || std::abs(dyaw) < tol)) {
     mag_cand_norm_ += a * (norm - mag_cand_norm_);
     mag_cand_dip_rad_ += a * (dip - mag_cand_dip_rad_);
+    mag_cand_yaw_rad_ = wrap_pi(mag_cand_yaw_rad_ + a * dyaw);
     mag_cand_turn_rad_ += std::sqrt(sum_w2_dt_.sum() * t);  // |w| t for a steady rate
   } else {
     mag_cand_norm_ = norm;
     mag_cand_dip_rad_ = dip;
+    mag_cand_yaw_rad_ = yaw_innov;
     mag_cand_turn_rad_ = 0.0;
   }
   if (mag_cand_turn_rad_ < cfg_.mag_new_turn_rad) return false;
@@ -465,18 +477,6 @@ void MekfFilter::update_mag(const Eigen::Vector3d& m_n, double t) {
   const double hnorm = std::hypot(m_n.x(), m_n.y());
   if (!(norm > 0.0) || hnorm < 1e-3 * norm) return;
   const double dip = std::atan2(m_n.z(), hnorm);
-  double r_factor = 1.0;
-  if (mag_consistent(norm, dip, t)) {
-    mag_reject_time_s_ = 0.0;
-    est_.flags.mag_disturbed = false;
-  } else {
-    mag_reject_time_s_ += t;
-    est_.flags.mag_disturbed = true;
-    ++counters_.mag_rejected;
-    // A long rejection: a disturbed field is better than unbounded drift, with 4x the variance.
-    if (mag_reject_time_s_ <= cfg_.mag_reject_timeout_s) return;
-    r_factor = 4.0;
-  }
   // Heading update: measured azimuth of the horizontal field vs. the declination. A tilt error
   // moves the horizontal field too, by tan(dip) (2.6-2.9 on BROAD) times the tilt about the
   // field's horizontal direction: with m = C_hat m_true = m_true - e x m_true the azimuth's error
@@ -489,12 +489,25 @@ void MekfFilter::update_mag(const Eigen::Vector3d& m_n, double t) {
   h(1) = -zh2 * m_n.y();
   h(2) = 1.0;
   const double y = wrap_pi(cfg_.declination_rad - std::atan2(m_n.y(), m_n.x()) - h.dot(dx_));
+  const Eigen::Matrix<double, 1, kN> hp = h.lazyProduct(p_);
+  const double s_state = hp.dot(h);
+  double r_factor = 1.0;
+  if (mag_consistent(norm, dip, y, std::sqrt(std::max(s_state, 0.0)), t)) {
+    mag_reject_time_s_ = 0.0;
+    est_.flags.mag_disturbed = false;
+  } else {
+    mag_reject_time_s_ += t;
+    est_.flags.mag_disturbed = true;
+    ++counters_.mag_rejected;
+    // A long rejection: a disturbed field is better than unbounded drift, with 4x the variance.
+    if (mag_reject_time_s_ <= cfg_.mag_reject_timeout_s) return;
+    r_factor = 4.0;
+  }
   // At rest the field does not change, so its error is the sensor's noise and a constant offset
   // of the place; in motion the field's errors from place to place come on top.
   const double sh = est_.flags.at_rest ? cfg_.mag_heading_rest_std_rad : cfg_.mag_heading_std_rad;
   const double r = sh * sh * r_factor;
-  const Eigen::Matrix<double, 1, kN> hp = h.lazyProduct(p_);
-  double s = hp.dot(h) + r;
+  double s = s_state + r;
   double r_scale = 1.0;
   soft_gate(y * y / s, r_scale);
   s += (r_scale - 1.0) * r;

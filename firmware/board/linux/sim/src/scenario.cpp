@@ -443,10 +443,10 @@ void Scenario::add_disturbances(double t, Truth& tr) const {
   }
   if (cfg_.kind == ScenarioKind::kTapping && tm >= 0.0) {  // in the motion and the rest after it
     const double p = std::fmod(t, cfg_.tap_period_s);
-    if (p < 0.01) {  // 10 ms: the impulse, and a jolt of +30 deg/s then -30 deg/s (no net turn)
-      tr.specific_force_mps2[1] += cfg_.tap_mps2 * std::sin(kPi * p / 0.01);
-      tr.rate_radps[0] += (p < 0.005 ? 30.0 : -30.0) * kDeg;
-    }
+    // 10 ms: the impulse, then 10 ms of the recoil that stops the sensor again (no net velocity:
+    // a tapped sensor stays where it is), and a jolt of +30 deg/s then -30 deg/s (no net turn).
+    if (p < 0.02) tr.specific_force_mps2[1] += cfg_.tap_mps2 * std::sin(kPi * p / 0.01);
+    if (p < 0.01) tr.rate_radps[0] += (p < 0.005 ? 30.0 : -30.0) * kDeg;
   }
 }
 

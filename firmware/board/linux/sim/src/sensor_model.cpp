@@ -116,6 +116,12 @@ void apply_scenario_defaults(ScenarioKind kind, SensorModelConfig& c) {
   } else if (kind == ScenarioKind::kTapping) {
     c.accel.sensitivity = 0.4;
   }
+  // The field and the taps of BROAD's trials, on BROAD's kind of gyro: a MEMS gyro whose bias
+  // walks but has no warm-up ramp. With the analog gyros' ramp (0.003 deg/s per s) a field
+  // rejected for 60 s costs any filter with a random-walk bias r T^2 / 2 = 5.4 deg by itself.
+  if (kind == ScenarioKind::kCarriedMagnet || kind == ScenarioKind::kTapping) {
+    c.gyro_drift_dps_per_s = {0.0, 0.0, 0.0};
+  }
 }
 
 }  // namespace ahrs::sim

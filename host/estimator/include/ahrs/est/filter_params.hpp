@@ -86,6 +86,8 @@ inline constexpr std::array kFilterParams = {
                 .help = "mekf: relative field-norm deviation tolerated"},
     FilterParam{.key = "mag_dip_tol_rad", .number = &FilterConfig::mag_dip_tol_rad, .lo = 0, .hi = 3.2, .unit = "rad",
                 .help = "mekf: field dip deviation tolerated"},
+    FilterParam{.key = "mag_heading_tol_rad", .number = &FilterConfig::mag_heading_tol_rad, .lo = 0, .hi = 3.2, .unit = "rad",
+                .help = "mekf: field azimuth deviation from the heading tolerated, plus 3 sigma (0: off)"},
     FilterParam{.key = "mag_reject_timeout_s", .number = &FilterConfig::mag_reject_timeout_s, .lo = 0, .hi = 1e6, .unit = "s",
                 .help = "mekf: after this long disturbed, the field is used anyway (4 x the variance)"},
     FilterParam{.key = "mag_new_turn_rad", .number = &FilterConfig::mag_new_turn_rad, .lo = 0, .hi = 1000, .unit = "rad",

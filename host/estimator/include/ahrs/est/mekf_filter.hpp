@@ -64,7 +64,7 @@ class MekfFilter {
   void propagate_covariance(double t);
   void update_accel();
   void update_mag(const Eigen::Vector3d& m_n_mean, double window_s);
-  bool mag_consistent(double norm, double dip, double window_s);
+  bool mag_consistent(double norm, double dip, double yaw_innov, double yaw_std, double window_s);
   void learn_mag_delay(const Eigen::Vector3d& a, const Eigen::Vector3d& u, double t);
   void update_rest();
   void soft_gate(double d2, double& r_scale);
@@ -128,6 +128,7 @@ class MekfFilter {
   double mag_cand_norm_ = 0.0;
   double mag_cand_dip_rad_ = 0.0;
   double mag_cand_turn_rad_ = 0.0;  // rotation while a disturbed field stayed consistent
+  double mag_cand_yaw_rad_ = 0.0;   // its azimuth's offset from the filter's heading
   double mag_reject_time_s_ = 0.0;  // time rejected since the last accepted field
   double mag_clean_time_s_ = 0.0;   // time the field has matched the reference
   // Magnetometer delay relative to the gyro, learned in motion (learn_mag_delay).

@@ -130,12 +130,16 @@ struct FilterConfig {
   double smooth_mag_heading_rest_std_rad = 0.28;
   double smooth_gyro_scale_noise = 0.012;
   bool smooth_gyro_scale_estimation = false;  ///< the scale state in the smoother's directions
-  bool mag_delay_learning = true;      ///< learn the magnetometer's delay behind the gyro in motion
-  double mag_delay_tau_s = 300.0;      ///< memory of the magnetometer-delay fit, s
-  double accel_reject_mps2 = 2.0;      ///< | |f| - g | above this: accelerometer not used
-  double gate_sigma = 5.0;             ///< Mahalanobis gate (sqrt of chi^2), in sigmas
-  double mag_norm_tol = 0.1;           ///< relative field-norm deviation tolerated
-  double mag_dip_tol_rad = 0.175;      ///< dip deviation tolerated (10 deg)
+  bool mag_delay_learning = true;  ///< learn the magnetometer's delay behind the gyro in motion
+  double mag_delay_tau_s = 300.0;  ///< memory of the magnetometer-delay fit, s
+  double accel_reject_mps2 = 2.0;  ///< | |f| - g | above this: accelerometer not used
+  double gate_sigma = 5.0;         ///< Mahalanobis gate (sqrt of chi^2), in sigmas
+  double mag_norm_tol = 0.1;       ///< relative field-norm deviation tolerated
+  double mag_dip_tol_rad = 0.175;  ///< dip deviation tolerated (10 deg)
+  /// The field's azimuth may differ from the filter's heading by this plus 3 sigma of the heading
+  /// (and a new field's offset from it stay within this through its turn); 0: no such check.
+  /// 0.5 rad (29 deg): a magnet carried by the sensor turns the field 20-30 deg off.
+  double mag_heading_tol_rad = 0.5;
   double mag_reject_timeout_s = 60;    ///< after this long disturbed, the field is used anyway,
                                        ///< with 4 times the measurement variance
   double mag_new_turn_rad = 6.2832;    ///< a new field must stay consistent through this much

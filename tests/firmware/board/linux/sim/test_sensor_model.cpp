@@ -185,16 +185,27 @@ TEST(Scenario, TappingHasShortImpulsesInMotionAndRest) {
   ScenarioConfig c;
   c.kind = ScenarioKind::kTapping;
   const Scenario s(c);
-  int taps = 0;
-  bool in_tap = false;
-  for (double t = c.lead_in_s; t <= s.duration_s(); t += 0.001) {
+  ScenarioConfig untapped = c;
+  untapped.tap_mps2 = 0.0;
+  const Scenario u(untapped);
+  int pulses = 0;
+  bool in_pulse = false;
+  double dv = 0.0, largest = 0.0;  // velocity the taps give along body y, m/s
+  constexpr double kStep = 0.0005;
+  for (double t = c.lead_in_s; t <= s.duration_s(); t += kStep) {
     const sim::Vec3 f = s.at(t).specific_force_mps2;
-    const bool tap = std::fabs(norm3(f) - 9.81) > 5.0;
-    taps += tap && !in_tap ? 1 : 0;
-    in_tap = tap;
+    const bool pulse = std::fabs(norm3(f) - 9.81) > 5.0;
+    pulses += pulse && !in_pulse ? 1 : 0;
+    in_pulse = pulse;
+    dv += (f[1] - u.at(t).specific_force_mps2[1]) * kStep;
+    largest = std::max(largest, std::fabs(dv));
   }
+  // Each tap is an impulse and its recoil: two pulses, and no velocity left after them (a
+  // one-sided impulse would leave 0.127 m/s per tap, 16 m/s over the run).
   const int expected = static_cast<int>((s.duration_s() - c.lead_in_s) / c.tap_period_s);
-  EXPECT_NEAR(taps, expected, 2);
+  EXPECT_NEAR(pulses, 2 * expected, 4);
+  EXPECT_NEAR(dv, 0.0, 0.01);
+  EXPECT_LT(largest, 0.2);
   SensorModelConfig m;
   sim::apply_scenario_defaults(ScenarioKind::kTapping, m);
   EXPECT_GT(2.5 / m.accel.sensitivity, (9.81 + c.tap_mps2) / 9.81);  // in range, in g

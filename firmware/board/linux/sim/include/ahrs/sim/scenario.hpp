@@ -20,11 +20,13 @@
 //          pitch +-15 deg) while from `magnet_start_s` after the lead-in, for `magnet_s` (60 s), a
 //          magnet fixed to the sensor adds a body-frame field of `magnet_fraction` (35 %) of the
 //          earth's: the measured norm changes by up to about +-30 %, its direction by up to 20-30
-//          deg as the sensor turns. Then the magnet is gone and the turning goes on 20 s.
+//          deg as the sensor turns. Then the magnet is gone and the turning goes on 20 s. Its
+//          sensor defaults: a gyro without the linear zero drift (the bias walk stays).
 //   tapping still lead-in, then slow motion (and rest at both ends) with a tap every
 //          `tap_period_s` (also through the rest after it): a 10 ms half-sine impulse of `tap_mps2`
-//          along body y with an angular jolt of 30 deg/s about x and its return. Its sensor
-//          defaults: a +-6 g accelerometer.
+//          along body y and its recoil (the same reversed: no net velocity), with an angular jolt
+//          of 30 deg/s about x and its return. Its sensor
+//          defaults: a +-6 g accelerometer, a gyro without the linear zero drift.
 //   positions  a guided calibration session to follow (`ahrs calibrate accel|mag|gyro --serial`):
 //          still lead-in lying level, then the `steps` in order: each a move of `move_s` (a
 //          smooth rotation) into a position, then a hold of `hold_s`. A position is one of the
