@@ -42,13 +42,12 @@ void put(float out[3], const Eigen::Vector3d& v) {
 
 }  // namespace
 
-/// Each direction of the smoother is a causal mekf; with the other direction's estimate to lean
-/// on, the field in motion is trusted less (smooth_mag_heading_std_rad). By default the directions
-/// have no gyro scale state: with it, on BROAD, the backward pass is twice as far off as the
-/// forward one and the smoother falls behind the causal filter (docs/evaluation.md), so they keep
-/// the rate-proportional noise instead (smooth_gyro_scale_noise) and the rest weight chosen with
-/// it.
-FilterConfig MekfSmoother::direction_config(FilterConfig cfg) {
+/// The forward pass is the causal mekf itself, with its own parameters. The backward pass is a
+/// causal mekf too, with parameters of its own (smooth_*): by default no gyro scale state, since
+/// with it, on BROAD, the backward pass is twice as far off as the forward one
+/// (docs/evaluation.md); it keeps the rate-proportional noise instead (smooth_gyro_scale_noise) and
+/// the rest weight chosen with it.
+FilterConfig MekfSmoother::backward_config(FilterConfig cfg) {
   cfg.mag_heading_std_rad = cfg.smooth_mag_heading_std_rad;
   cfg.mag_heading_rest_std_rad = cfg.smooth_mag_heading_rest_std_rad;
   cfg.gyro_scale_noise = cfg.smooth_gyro_scale_noise;
@@ -56,7 +55,7 @@ FilterConfig MekfSmoother::direction_config(FilterConfig cfg) {
   return cfg;
 }
 
-MekfSmoother::MekfSmoother(const FilterConfig& cfg) : cfg_(direction_config(cfg)), forward_(cfg_) {}
+MekfSmoother::MekfSmoother(const FilterConfig& cfg) : cfg_(backward_config(cfg)), forward_(cfg) {}
 
 void MekfSmoother::reset() {
   forward_.reset();

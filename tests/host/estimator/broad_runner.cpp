@@ -59,11 +59,11 @@ struct Mean {
 using Trials = std::vector<sim::BroadTrial>;
 
 /// `mekf-back`: the smoother's backward pass alone (a causal mekf over the trial reversed in
-/// time, with the smoother's per-direction configuration), for studying the smoother.
+/// time, with the configuration of the smoother's backward pass), for studying the smoother.
 constexpr const char* kBackward = "mekf-back";
 
 std::vector<Estimate> backward_estimates(const FilterConfig& cfg, const sim::BroadTrial& t) {
-  MekfFilter f(MekfSmoother::direction_config(cfg));
+  MekfFilter f(MekfSmoother::backward_config(cfg));
   const std::size_t n = t.samples.size();
   std::vector<Estimate> out(n);
   for (std::size_t k = n; k-- > 0;) {

@@ -71,11 +71,11 @@ inline constexpr std::array kFilterParams = {
     FilterParam{.key = "mag_heading_rest_std_rad", .number = &FilterConfig::mag_heading_rest_std_rad, .lo = 1e-9, .hi = 10, .unit = "rad",
                 .help = "mekf: heading noise of the magnetometer per update at rest"},
     FilterParam{.key = "smooth_mag_heading_std_rad", .number = &FilterConfig::smooth_mag_heading_std_rad, .lo = 1e-9, .hi = 100, .unit = "rad",
-                .help = "mekf-smooth: mag_heading_std_rad of each direction of the offline smoother"},
+                .help = "mekf-smooth: mag_heading_std_rad of the offline smoother's backward pass"},
     FilterParam{.key = "smooth_mag_heading_rest_std_rad", .number = &FilterConfig::smooth_mag_heading_rest_std_rad, .lo = 1e-9, .hi = 100, .unit = "rad",
-                .help = "mekf-smooth: mag_heading_rest_std_rad of each direction of the offline smoother"},
+                .help = "mekf-smooth: mag_heading_rest_std_rad of the offline smoother's backward pass"},
     FilterParam{.key = "smooth_gyro_scale_noise", .number = &FilterConfig::smooth_gyro_scale_noise, .lo = 0, .hi = 1, .unit = "1/sqrt(s)",
-                .help = "mekf-smooth: gyro_scale_noise of each direction of the offline smoother"},
+                .help = "mekf-smooth: gyro_scale_noise of the offline smoother's backward pass"},
     FilterParam{.key = "mag_delay_tau_s", .number = &FilterConfig::mag_delay_tau_s, .lo = 1e-3, .hi = 1e6, .unit = "s",
                 .help = "mekf: memory of the magnetometer-delay fit"},
     FilterParam{.key = "accel_reject_mps2", .number = &FilterConfig::accel_reject_mps2, .lo = 0, .hi = 100, .unit = "m/s^2",
@@ -125,7 +125,7 @@ inline constexpr std::array kFilterParams = {
     FilterParam{.key = "gyro_scale_estimation", .flag = &FilterConfig::gyro_scale_estimation,
                 .help = "mekf: learn a scale correction per gyro axis (a state of the filter)"},
     FilterParam{.key = "smooth_gyro_scale_estimation", .flag = &FilterConfig::smooth_gyro_scale_estimation,
-                .help = "mekf-smooth: gyro_scale_estimation of each direction of the offline smoother"},
+                .help = "mekf-smooth: gyro_scale_estimation of the offline smoother's backward pass"},
 };
 // clang-format on
 

@@ -7,9 +7,10 @@
 //   for (std::size_t i = 0; i < s.size(); ++i) use(s.estimate(i));
 //
 // Method (a two-filter smoother, Fraser and Potter 1969, equivalent to Rauch-Tung-Striebel for a
-// linear Gaussian model): the causal `mekf` runs forwards; a second one runs over the same samples
-// backwards in time (time negated, gyro negated and taken from the interval it covers); at each
-// sample the two attitude estimates are combined by their covariances,
+// linear Gaussian model): the causal `mekf` runs forwards, as `mekf` itself; a second one, with
+// parameters of its own (the smooth_* keys), runs over the same samples backwards in time (time
+// negated, gyro negated and taken from the interval it covers); at each sample the two attitude
+// estimates are combined by their covariances,
 //   e = log(q_b (x) q_f^-1),  K = P_f (P_f + P_b)^-1,  q = exp(K e) (x) q_f,
 // and the gyro biases likewise per axis. Each direction's filter sees the rest phases, the clean
 // field and the learned bias of the other's future: the heading drift of a rejected field, the
@@ -36,8 +37,9 @@ class MekfSmoother {
   static constexpr std::string_view kName = "mekf-smooth";
 
   explicit MekfSmoother(const FilterConfig& cfg = {});
-  /// The configuration of each direction's causal mekf, from the smoother's.
-  [[nodiscard]] static FilterConfig direction_config(FilterConfig cfg);
+  /// The configuration of the backward pass's causal mekf, from the smoother's (the forward pass
+  /// is the causal mekf with `cfg` itself).
+  [[nodiscard]] static FilterConfig backward_config(FilterConfig cfg);
 
   /// Forward pass for one sample: the causal mekf's estimate after it (as MekfFilter::update).
   const Estimate& add(const ImuSample& s);

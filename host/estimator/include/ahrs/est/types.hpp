@@ -124,12 +124,13 @@ struct FilterConfig {
   double mag_heading_std_rad = 0.675;
   double mag_heading_rest_std_rad = 0.4;
   /// The offline smoother's (`mekf-smooth`) mag_heading_std_rad, mag_heading_rest_std_rad,
-  /// gyro_scale_noise and gyro_scale_estimation for each of its directions, which by default have
-  /// no scale state (with it the backward pass is worse; docs/evaluation.md).
-  double smooth_mag_heading_std_rad = 6.4;
+  /// gyro_scale_noise and gyro_scale_estimation for its backward pass, which by default has no
+  /// scale state (with it the backward pass is worse; docs/evaluation.md). Its forward pass is the
+  /// causal mekf with the keys above.
+  double smooth_mag_heading_std_rad = 1.6;
   double smooth_mag_heading_rest_std_rad = 0.28;
   double smooth_gyro_scale_noise = 0.012;
-  bool smooth_gyro_scale_estimation = false;  ///< the scale state in the smoother's directions
+  bool smooth_gyro_scale_estimation = false;  ///< the scale state in the smoother's backward pass
   bool mag_delay_learning = true;  ///< learn the magnetometer's delay behind the gyro in motion
   double mag_delay_tau_s = 300.0;  ///< memory of the magnetometer-delay fit, s
   double accel_reject_mps2 = 2.0;  ///< | |f| - g | above this: accelerometer not used
