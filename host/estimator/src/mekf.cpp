@@ -97,6 +97,7 @@ double MekfFilter::gyro_noise_radps_rthz() const {
 
 void MekfFilter::initialise(const ImuSample& s, bool use_mag, bool keep_bias) {
   q_ = attitude_from_accel_mag(s.accel_mps2, s.mag, use_mag, cfg_.declination_rad);
+  rate_ = Eigen::Vector3d::Zero();
   const double tilt0 = 0.05, head0 = use_mag ? 0.2 : 1.0;  // rad, 1 sigma
   const Eigen::Matrix3d bias_cov = p_.block<3, 3>(3, 3);
   const Eigen::Matrix3d scale_cov = p_.block<3, 3>(6, 6);
@@ -192,8 +193,10 @@ void MekfFilter::propagate(const ImuSample& s, bool use_mag, double dt) {
   // Strapdown step, eq. (9) with the bias removed and the scale corrected.
   const Eigen::Vector3d u = s.gyro_radps - bias_;
   const Eigen::Vector3d w = u - scale_.cwiseProduct(u);
+  rate_ = w;
+  // small_exp is unit within 1e-12, so the product stays unit to well within 1e-9 over 16
+  // samples: normalised every 16th sample of a window and once per window (measurement_update).
   q_ = q_ * small_exp(w * dt);
-  q_.normalize();
   const Eigen::Matrix3d c = q_.toRotationMatrix();  // C_nb: body -> NED
   sum_c_dt_.noalias() += c * dt;
   sum_cw_dt_.noalias() += c * (u * dt).asDiagonal();
@@ -208,6 +211,7 @@ void MekfFilter::propagate(const ImuSample& s, bool use_mag, double dt) {
   }
   acc_coeffs_.step(acc_lp_n_, f_n);
   ++n_f_;
+  if ((n_f_ & 15) == 0) q_.normalize();
   if (use_mag) {
     // The magnetometer sample may describe the field some delay d ago (its own filter or sample
     // timing): m_b(t) = m - d w x m. Both sums are kept so that d can be learned (learn_mag_delay).
@@ -288,6 +292,7 @@ void MekfFilter::measurement_update(double t) {
   // (y - H dx), and the sum is injected once per window.
   p_ = 0.5 * (p_ + p_.transpose());
   if (!dx_.isZero(0.0)) inject(dx_);
+  q_.normalize();
   reset_window();
 }
 
@@ -558,7 +563,10 @@ void MekfFilter::inject(const Vec& dx) {
 }
 
 void MekfFilter::publish() {
-  est_.q_nb = q_;
+  // The output is the attitude gyro_delay_s later: the gyro's samples lag the motion by that much
+  // (its own filter's group delay), so the state, built from them, lags too. The state itself is
+  // not moved.
+  est_.q_nb = cfg_.gyro_delay_s != 0.0 ? q_ * small_exp(rate_ * cfg_.gyro_delay_s) : q_;
   est_.gyro_bias_radps = bias_;
   est_.attitude_cov_rad2 = p_.block<3, 3>(0, 0);
   const double sg = gyro_noise_radps_rthz();

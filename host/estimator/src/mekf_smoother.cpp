@@ -52,6 +52,7 @@ FilterConfig MekfSmoother::backward_config(FilterConfig cfg) {
   cfg.mag_heading_rest_std_rad = cfg.smooth_mag_heading_rest_std_rad;
   cfg.gyro_scale_noise = cfg.smooth_gyro_scale_noise;
   cfg.gyro_scale_estimation = cfg.smooth_gyro_scale_estimation;
+  cfg.gyro_delay_s = -cfg.gyro_delay_s;  // backwards in time the output is predicted the other way
   return cfg;
 }
 

@@ -37,12 +37,12 @@ TEST(Broad, GivenTenTrials_ThenDefaultFilterBeatsVqf) {
   EXPECT_LT(t / n, 3.03);
   EXPECT_LT(h / n, 2.89);
   EXPECT_LT(i / n, 0.76);
-  // And within 10 % of what it measures (docs/evaluation.md: 1.484 / 1.301 / 0.670 with the
-  // scale state and the azimuth check), so that a change that spoils the whole fails here and
-  // not only on trial 01.
-  EXPECT_LT(t / n, 1.10 * 1.484);
-  EXPECT_LT(h / n, 1.10 * 1.301);
-  EXPECT_LT(i / n, 1.10 * 0.670);
+  // And within 10 % of what it measures (docs/evaluation.md: 1.413 / 1.282 / 0.532 with the
+  // scale state, the azimuth check and the gyro delay), so that a change that spoils the whole
+  // fails here and not only on trial 01.
+  EXPECT_LT(t / n, 1.10 * 1.413);
+  EXPECT_LT(h / n, 1.10 * 1.282);
+  EXPECT_LT(i / n, 1.10 * 0.532);
 }
 
 // The paper's filter (the reproduction, not the default) is bounded on its own figures, so that

@@ -220,11 +220,16 @@ TEST(MotionBias, GivenContinuousMotionWithNoRest_ThenBiasConverges) {
 TEST(Tapping, GivenTapsDuringSlowMotionAndRest_ThenAttitudeHolds) {
   // GIVEN taps on the sensor every 0.7 s (10 ms half-sine impulses of 40 m/s^2 along a body axis,
   // with a short angular jolt of 30 deg/s) during slow motion and rest, and a gyro bias
+  // (The motion starts and ends with the attitude continuous: sin(t - 30) and sin(0.6 (t - 30)),
+  // 0 at t = 30 and at its end, where sin(t) jumped the roll by 5 deg within one sample: a 500
+  // deg/s spike.)
   const Trajectory traj = [](double t) {
-    const double m = t > 30 && t < 90 ? 1.0 : 0.0;
-    return Truth{quat_from_euler_zyx({5 * kDeg * m * std::sin(t), 8 * kDeg * m * std::sin(0.6 * t),
-                                      40 * kDeg + 30 * kDeg * m * std::sin(0.3 * (t - 30))}),
-                 Eigen::Vector3d::Zero()};
+    const double m = t > 30 && t < 30 + 20 * kPi ? 1.0 : 0.0;  // 62.8 s, every sine back at 0
+    const double tm = t - 30;
+    return Truth{
+        quat_from_euler_zyx({5 * kDeg * m * std::sin(tm), 8 * kDeg * m * std::sin(0.6 * tm),
+                             40 * kDeg + 30 * kDeg * m * std::sin(0.3 * tm)}),
+        Eigen::Vector3d::Zero()};
   };
   const auto tap_phase = [](double t) { return std::fmod(t, 0.7); };
   for (const char* name : {"mekf", "gyro"}) {
@@ -254,4 +259,41 @@ TEST(Tapping, GivenTapsDuringSlowMotionAndRest_ThenAttitudeHolds) {
       EXPECT_GT(r.max_err_rad, 10.0 * kDeg);
     }
   }
+}
+
+TEST(GyroDelay, GivenAGyroThatLagsTheMotion_ThenTheOutputIsPredictedOverTheLag) {
+  // GIVEN a gyro whose samples lag the motion by two samples (5 ms at 400 Hz, a digital filter's
+  // group delay) while the sensor swings about the vertical at up to 180 deg/s
+  const Trajectory traj = [](double t) {
+    const double yaw = t > 10 ? kPi / 2 * std::sin(2.0 * (t - 10)) : 0.0;
+    return Truth{quat_from_euler_zyx({0.0, 0.0, yaw}), Eigen::Vector3d::Zero()};
+  };
+  double rms[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    SimConfig sc;
+    sc.rate_hz = 400.0;
+    SensorSim sim(sc);
+    FilterConfig c;
+    c.gyro_delay_s = k == 0 ? 0.0 : 0.005;
+    AnyFilter f = make_filter("mekf", c);
+    std::vector<Eigen::Vector3d> gyro;
+    double sum = 0;
+    int n = 0;
+    run(f, sim, traj, 40.0, 0.0, [&](ImuSample& s) {
+      gyro.push_back(s.gyro_radps);
+      s.gyro_radps = gyro[gyro.size() > 2 ? gyro.size() - 3 : 0];
+      if (s.t_s > 20) {
+        const double e = heading_error(f.estimate(), traj(f.estimate().t_s).q_nb);
+        sum += e * e;
+        ++n;
+      }
+      return true;
+    });
+    rms[k] = std::sqrt(sum / n);
+  }
+  std::printf("heading RMSE while swinging: %.3f deg without the prediction, %.3f with it\n",
+              rms[0] / kDeg, rms[1] / kDeg);
+  // THEN the output predicted over the lag follows the motion far closer (the lag alone is
+  // 180 deg/s x 5 ms = 0.9 deg at the fastest)
+  EXPECT_LT(rms[1], 0.5 * rms[0]);
 }

@@ -190,8 +190,10 @@ constexpr Bound kTrial01Bounds[] = {
     // 01 the gyro's drift in motion and the field's error there happened to cancel, which the
     // scale state undoes while the ten-trial mean improves; docs/evaluation.md)
     {"mekf", 1.33, 1.15, 0.66},
-    {"mekf-smooth", 1.93, 1.86, 0.52},  // measured 1.54 / 1.48 / 0.41
-    {"paper", 4.3, 4.15, 1.1},          // measured 3.41 / 3.30 / 0.85
+    // measured 1.12 / 0.99 / 0.53 with the causal filter as its forward pass and the gyro delay
+    // (1.54 / 1.48 / 0.41 before; docs/evaluation.md)
+    {"mekf-smooth", 1.40, 1.24, 0.66},
+    {"paper", 4.3, 4.15, 1.1},  // measured 3.41 / 3.30 / 0.85
 };
 
 TEST(BroadReplayBounds, GivenTrial01_ThenEveryFilterIsWithinItsFixedBound) {

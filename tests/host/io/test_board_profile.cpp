@@ -1,5 +1,6 @@
 // The filter's parameters for the board's data (io::board_filter_config) against the board's
-// sensor model: the gyro bias random walk the host assumes is the one the board has.
+// sensor model: the gyro bias random walk the host assumes is the one the board has, and no
+// gyro delay.
 #include <gtest/gtest.h>
 
 #include <numbers>
@@ -19,11 +20,19 @@ TEST(BoardProfile, TheFilterAssumesTheBoardsGyroBiasWalk) {
   EXPECT_EQ(PipelineConfig{}.filter_config.gyro_bias_rw_radps2_rthz, kBoardGyroBiasWalkRadpsRts);
 }
 
-TEST(BoardProfile, OnlyTheBiasWalkDiffersFromTheEstimatorsDefaults) {
+TEST(BoardProfile, TheBoardsGyroHasNoDelay) {
+  // The board's ADC samples every channel at the sample instant and its sensor model has no
+  // gyro filter; BROAD's IMU lags its truth (est::FilterConfig's default, docs/estimator.md).
+  EXPECT_EQ(board_filter_config().gyro_delay_s, 0.0);
+  EXPECT_GT(est::FilterConfig{}.gyro_delay_s, 0.0);
+}
+
+TEST(BoardProfile, OnlyTheBiasWalkAndTheGyroDelayDifferFromTheEstimatorsDefaults) {
   est::FilterConfig board = board_filter_config();
   const est::FilterConfig generic{};
   EXPECT_NE(board.gyro_bias_rw_radps2_rthz, generic.gyro_bias_rw_radps2_rthz);
   board.gyro_bias_rw_radps2_rthz = generic.gyro_bias_rw_radps2_rthz;
+  board.gyro_delay_s = generic.gyro_delay_s;
   for (const est::FilterParam& p : est::kFilterParams) {
     if (p.number != nullptr) {
       EXPECT_EQ(board.*(p.number), generic.*(p.number)) << p.key;

@@ -86,6 +86,8 @@ inline constexpr std::array kFilterParams = {
                 .help = "mekf: relative field-norm deviation tolerated"},
     FilterParam{.key = "mag_dip_tol_rad", .number = &FilterConfig::mag_dip_tol_rad, .lo = 0, .hi = 3.2, .unit = "rad",
                 .help = "mekf: field dip deviation tolerated"},
+    FilterParam{.key = "gyro_delay_s", .number = &FilterConfig::gyro_delay_s, .lo = -0.1, .hi = 0.1, .unit = "s",
+                .help = "mekf: the gyro lags the motion by this; the attitude output is predicted over it"},
     FilterParam{.key = "mag_heading_tol_rad", .number = &FilterConfig::mag_heading_tol_rad, .lo = 0, .hi = 3.2, .unit = "rad",
                 .help = "mekf: field azimuth deviation from the heading tolerated, plus 3 sigma (0: off)"},
     FilterParam{.key = "mag_reject_timeout_s", .number = &FilterConfig::mag_reject_timeout_s, .lo = 0, .hi = 1e6, .unit = "s",

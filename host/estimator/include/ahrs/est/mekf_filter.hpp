@@ -80,6 +80,7 @@ class MekfFilter {
   Eigen::Quaterniond q_ = Eigen::Quaterniond::Identity();  // body -> NED
   Eigen::Vector3d bias_ = Eigen::Vector3d::Zero();         // gyro bias, body, rad/s
   Eigen::Vector3d scale_ = Eigen::Vector3d::Zero();        // gyro scale correction k, body
+  Eigen::Vector3d rate_ = Eigen::Vector3d::Zero();         // the last corrected rate, body
   Mat p_ = Mat::Zero();                                    // error covariance
   // Error-state correction accumulated over the sequential updates of one window, injected once.
   Vec dx_ = Vec::Zero();

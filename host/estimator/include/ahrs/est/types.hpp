@@ -131,6 +131,9 @@ struct FilterConfig {
   double smooth_mag_heading_rest_std_rad = 0.28;
   double smooth_gyro_scale_noise = 0.012;
   bool smooth_gyro_scale_estimation = false;  ///< the scale state in the smoother's backward pass
+  /// The gyro's samples lag the true motion by this (its filter's group delay, or the data's
+  /// timing), s: the attitude output is predicted over it with the last rate; the state is not.
+  double gyro_delay_s = 0.0025;
   bool mag_delay_learning = true;  ///< learn the magnetometer's delay behind the gyro in motion
   double mag_delay_tau_s = 300.0;  ///< memory of the magnetometer-delay fit, s
   double accel_reject_mps2 = 2.0;  ///< | |f| - g | above this: accelerometer not used
