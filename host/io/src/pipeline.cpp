@@ -10,7 +10,7 @@ namespace ahrs::io {
 est::FilterConfig board_filter_config() {
   est::FilterConfig c;
   c.gyro_bias_rw_radps2_rthz = kBoardGyroBiasWalkRadpsRts;
-  c.gyro_delay_s = 0.0;  // the board's ADC samples every channel at the sample instant
+  c.gyro_delay_s = 0.0;  // the board's sensor model: no gyro filter, every channel at one instant
   return c;
 }
 

@@ -21,8 +21,8 @@ TEST(BoardProfile, TheFilterAssumesTheBoardsGyroBiasWalk) {
 }
 
 TEST(BoardProfile, TheBoardsGyroHasNoDelay) {
-  // The board's ADC samples every channel at the sample instant and its sensor model has no
-  // gyro filter; BROAD's IMU lags its truth (est::FilterConfig's default, docs/estimator.md).
+  // The board's sensor model has no gyro filter and takes every channel of a sample at one
+  // instant; BROAD's IMU lags its truth (est::FilterConfig's default, docs/estimator.md).
   EXPECT_EQ(board_filter_config().gyro_delay_s, 0.0);
   EXPECT_GT(est::FilterConfig{}.gyro_delay_s, 0.0);
 }

@@ -47,7 +47,8 @@ inline constexpr double kBoardGyroBiasWalkRadpsRts = 5.24e-5;
 
 /// The filter's parameters for data from the board: est::FilterConfig's defaults (chosen on
 /// BROAD's IMU, docs/estimator.md) with the bias random walk of the board's gyros, and no gyro
-/// delay (BROAD's IMU lags its truth by 2.5 ms; the board's ADC samples at the sample instant).
+/// delay (BROAD's IMU lags its truth by 2.5 ms; the board's sensor model has no gyro filter and
+/// takes every channel of a sample at one instant).
 /// With BROAD's figure (5e-6 rad/s^2/sqrt(Hz), ten times less) the bias follows the board's drift
 /// too slowly in motion: a level turn at 100 Hz reached 6 deg of heading error (docs/estimator.md).
 est::FilterConfig board_filter_config();
