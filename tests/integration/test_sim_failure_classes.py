@@ -72,8 +72,9 @@ def run_chain(a, scenario, filt, workdir, params=None):
     raw, truth, cal = base + ".raw", base + "_truth.csv", base + "_cal.toml"
     if not os.path.exists(raw):
         r = e2e.subprocess.run([a.board, "--scenario", scenario, "--fast", "--rate", str(RATE_HZ),
-                                "--baud", str(BAUD), "--out", raw, "--truth", truth, "--write-calibration", cal,
-                                "--seed", "3"], capture_output=True, text=True, timeout=300)
+                                "--baud", str(BAUD), "--out", raw, "--truth", truth,
+                                "--write-calibration", cal, "--seed", "3"],
+                               capture_output=True, text=True, timeout=300)
         e2e.check(r.returncode == 0, f"ahrs-board-sim {scenario} failed: {r.stderr}")
     est = f"{base}_{filt}{'_params' if params else ''}.csv"
     cmd = [a.ahrs, "replay", raw, "--calibration", cal, "--filter", filt, "--rate", str(RATE_HZ),

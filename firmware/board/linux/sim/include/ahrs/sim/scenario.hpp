@@ -25,8 +25,8 @@
 //   tapping still lead-in, then slow motion (and rest at both ends) with a tap every
 //          `tap_period_s` (also through the rest after it): a 10 ms half-sine impulse of `tap_mps2`
 //          along body y and its recoil (the same reversed: no net velocity), with an angular jolt
-//          of 30 deg/s about x and its return. Its sensor
-//          defaults: a +-6 g accelerometer, a gyro without the linear zero drift.
+//          of 30 deg/s about x and its return. Its sensor defaults: a +-6 g accelerometer, a gyro
+//          without the linear zero drift.
 //   positions  a guided calibration session to follow (`ahrs calibrate accel|mag|gyro --serial`):
 //          still lead-in lying level, then the `steps` in order: each a move of `move_s` (a
 //          smooth rotation) into a position, then a hold of `hold_s`. A position is one of the
