@@ -441,7 +441,8 @@ bool MekfFilter::mag_consistent(double norm, double dip, double yaw_innov, doubl
   // The field's azimuth must also agree with the heading the gyro carried: a magnet on the sensor
   // can give the reference's norm and dip at moments while pointing tens of degrees off.
   const double tol = cfg_.mag_heading_tol_rad;
-  const bool heading_ok = !(tol > 0.0) || std::abs(yaw_innov) < tol + 3.0 * yaw_std;
+  const bool check_yaw = tol > 0.0;
+  const bool heading_ok = !check_yaw || std::abs(yaw_innov) < tol + 3.0 * yaw_std;
   if (starting || (near(mag_ref_norm_, mag_ref_dip_rad_) && heading_ok)) {
     mag_ref_norm_ += a * (norm - mag_ref_norm_);
     mag_ref_dip_rad_ += a * (dip - mag_ref_dip_rad_);
@@ -459,7 +460,7 @@ bool MekfFilter::mag_consistent(double norm, double dip, double yaw_innov, doubl
   // place's field keeps its azimuth's offset from the gyro's heading as the sensor turns, a
   // carried one does not.
   const double dyaw = wrap_pi(yaw_innov - mag_cand_yaw_rad_);
-  if (near(mag_cand_norm_, mag_cand_dip_rad_) && (!(tol > 0.0) || std::abs(dyaw) < tol)) {
+  if (near(mag_cand_norm_, mag_cand_dip_rad_) && (!check_yaw || std::abs(dyaw) < tol)) {
     mag_cand_norm_ += a * (norm - mag_cand_norm_);
     mag_cand_dip_rad_ += a * (dip - mag_cand_dip_rad_);
     mag_cand_yaw_rad_ = wrap_pi(mag_cand_yaw_rad_ + a * dyaw);
@@ -543,7 +544,7 @@ void MekfFilter::inject(const Vec& dx) {
   // the old attitude (the accelerometer low-pass, the lag models) is rotated by the same
   // correction.
   const Eigen::Quaterniond dq = quat_exp(dx.head<3>());
-  q_ = (dq * q_).normalized();
+  q_ = dq * q_;  // normalised by measurement_update, right after
   const Eigen::Matrix3d r = dq.toRotationMatrix();
   rotate_state(r, acc_lp_n_);
   phi_ = r * phi_;
